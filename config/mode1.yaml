@@ -1,0 +1,66 @@
+# Thesis Fig. 5.2 (sec. 5.3.1): control of the first bending mode.
+# Base excitation 11.95 mg at f = 17.9 Hz; alpha = 0.05 1/V, gamma = 1.0 1/V;
+# controller initial displacement 0.1 V, zero velocity; controller switched on
+# at t = 5 s and off at t = 40 s; 60 s in all.
+# Doubles are written with a decimal point: a DOUBLE parameter rejects an
+# INTEGER value (ros2/rclcpp#979).
+/**:
+  ros__parameters:
+    use_sim_time: true
+    sample_rate: 2000.0
+
+plant:
+  ros__parameters:
+    use_sim_time: false          # the plant owns simulated time and publishes /clock
+    structure: plate
+    modes: 1
+    mode_frequencies: [17.9]     # measured first-mode frequency (sec. 5.1)
+    damping_ratios: [0.005]      # about 0.5 % structural damping (DESIGN sec. 5)
+    excitation_amplitude: 11.95  # mg
+    excitation_frequency: 17.9   # Hz
+    excitation_noise: 0.0        # mg rms
+    sensor_noise: 0.0005         # V rms at the conditioning-amplifier output
+    real_time_factor: 0.0        # as fast as possible; 1.0 = wall-clock time
+    duration: 60.0               # s of simulated time
+    seed: 1
+    start_steady: true           # the shaker has been running before t = 0
+    clock_period: 0.01           # s between /clock messages
+
+sensor_filter:
+  ros__parameters:
+    bridge_excitation: 10.0
+    amplifier_gain: 1000.0
+    gage_factor: 2.12
+    lowpass_cutoff: 200.0
+    lowpass_order: 4
+    highpass_cutoff: 0.5         # AC coupling removes the DC shift of gamma*v^2
+    output_gain_db: 20.0
+
+frequency_estimator:
+  ros__parameters:
+    hysteresis: 0.02
+    offset: 0.0
+    periods_averaged: 4
+    min_frequency: 5.0
+    max_frequency: 100.0
+
+saturation_controller:
+  ros__parameters:
+    alpha: 0.05
+    gamma: 1.0
+    xi: 0.05
+    frequency: 8.95              # half of 17.9 Hz: two-to-one internal resonance
+    adaptive: false
+    coupling: position
+    square_output: true
+    enabled: false
+    initial_displacement: 0.1
+    initial_velocity: 0.0
+    enable_at: 5.0
+    disable_at: 40.0
+
+actuator_driver:
+  ros__parameters:
+    kind: pzt
+    amplifier_gain: 20.0
+    input_limit: 10.0

@@ -1,0 +1,168 @@
+# Copyright 2026 The plate_saturation authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The ``plate-saturation`` command: run, node, bag and the numerical chapters.
+
+For machines without the ``ros2`` tools (the PyPI wheels ship rclpy but no
+ros2cli, rosbag2 or launch). Everything here speaks the standard ROS 2
+protocols, so the real tools interoperate with what it starts.
+"""
+
+import argparse
+import json
+import math
+import sys
+
+__all__ = ['main']
+
+
+def _cmd_run(args) -> int:
+    from .launcher import run_experiment
+    summary = run_experiment(args.experiment, out=args.out, duration=args.duration,
+                             sets=args.set, processes=args.processes, storage=args.storage,
+                             realtime=args.realtime, plot=not args.no_plot)
+    r = summary.get('reduction_db')
+    print(json.dumps({k: summary[k] for k in (
+        'experiment', 'complete', 'uncontrolled_amplitude', 'controlled_amplitude',
+        'reduction_db', 'wall_time_s', 'real_time_factor_achieved', 'steps_per_second')},
+        indent=2, default=str))
+    from pathlib import Path
+    out = Path(summary['bag']).parent
+    if isinstance(r, float) and math.isfinite(r):
+        print(f'reduction: {r:.1f} dB ({summary["uncontrolled_amplitude"]:.2f} -> '
+              f'{summary["controlled_amplitude"]:.3f} microstrain)')
+    print(f'bag:     {summary["bag"]}')
+    print(f'summary: {out / "summary.json"}')
+    for png in sorted(out.glob('*.png')):
+        print(f'plot:    {png}')
+    return 0 if summary.get('complete') else 1
+
+
+def _cmd_node(args) -> int:
+    from .graph import node_class
+    from .nodes.common import spin_node
+    cls = node_class(args.exe)
+    return spin_node(cls, [sys.argv[0]] + args.ros_args)
+
+
+def _cmd_bag(args) -> int:
+    from . import bagtools
+    if args.bag_cmd == 'record':
+        from .recording import record_main
+        return record_main(args.rest)
+    if args.bag_cmd == 'info':
+        info = bagtools.bag_info(args.path)
+        if args.json:
+            print(json.dumps(info, indent=2))
+            return 0
+        print(f'bag:      {info["path"]} ({info["storage"]}, format v{info["version"]})')
+        print(f'duration: {info["duration_s"]:.3f} s from {info["start_s"]:.3f} s')
+        print(f'messages: {info["message_count"]}')
+        width = max(len(t) for t in info['topics']) if info['topics'] else 10
+        for topic, t in sorted(info['topics'].items()):
+            qos = t.get('qos', {})
+            print(f'  {topic:<{width}}  {t["count"]:>9}  {t["type"]}  '
+                  f'{qos.get("reliability", "")} {qos.get("history", "")}'
+                  f'({qos.get("depth", "")})')
+        return 0
+    if args.bag_cmd == 'export':
+        for path in bagtools.export_csv(args.path, args.csv):
+            print(path)
+        return 0
+    if args.bag_cmd == 'plot':
+        from .report import plot_run
+        plot_run(bagtools.read_float64(args.path), args.out, title=str(args.path))
+        print(args.out)
+        return 0
+    return 2
+
+
+def _cmd_modes(args) -> int:
+    from . import modes_report
+    return modes_report.run(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``plate-saturation``."""
+    parser = argparse.ArgumentParser(
+        prog='plate-saturation',
+        description='Nonlinear saturation control of plate vibrations on ROS 2.')
+    sub = parser.add_subparsers(dest='command', required=True)
+
+    p = sub.add_parser('run', help='run an experiment (config/EXPERIMENT.yaml), record, '
+                       'report')
+    p.add_argument('experiment', nargs='?', default='mode1')
+    p.add_argument('--duration', type=float, help='simulated seconds (plant.duration)')
+    p.add_argument('--out', help='output directory (default runs/EXPERIMENT-TIME)')
+    p.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
+                   help='override a parameter (YAML value: 1.0 is a double, 1 an integer)')
+    p.add_argument('--processes', action='store_true', help='one process per node')
+    p.add_argument('--realtime', action='store_true', help='pace at wall-clock time')
+    p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    p.add_argument('--no-plot', action='store_true')
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser('node', help='run one node, as ros2 run plate_saturation EXE')
+    p.add_argument('exe')
+    p.add_argument('ros_args', nargs=argparse.REMAINDER)
+    p.set_defaults(func=_cmd_node)
+
+    p = sub.add_parser('bag', help='record, inspect, export and plot rosbag2 bags')
+    bag = p.add_subparsers(dest='bag_cmd', required=True)
+    b = bag.add_parser('record', help='record topics (plate-saturation bag record -h)',
+                       add_help=False)
+    b.add_argument('rest', nargs=argparse.REMAINDER)
+    b = bag.add_parser('info', help='topics, types, counts, duration')
+    b.add_argument('path')
+    b.add_argument('--json', action='store_true')
+    b = bag.add_parser('export', help='one CSV per Float64 topic')
+    b.add_argument('path')
+    b.add_argument('--csv', required=True, help='output directory')
+    b = bag.add_parser('plot', help='thesis-style time histories')
+    b.add_argument('path')
+    b.add_argument('--out', required=True, help='PNG file')
+    p.set_defaults(func=_cmd_bag)
+
+    p = sub.add_parser('modes', help='plate natural frequencies and mode shapes (sec. 3.1)')
+    from . import modes_report
+    modes_report.add_arguments(p)
+    p.set_defaults(func=_cmd_modes)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``plate-saturation`` console script."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ['node']:
+        # pass everything after the executable through untouched (--ros-args ...)
+        from .graph import node_class
+        from .nodes.common import spin_node
+        if len(argv) < 2:
+            print('usage: plate-saturation node EXE [--ros-args ...]', file=sys.stderr)
+            return 2
+        try:
+            cls = node_class(argv[1])
+        except ValueError as exc:
+            print(f'error: {exc}', file=sys.stderr)
+            return 2
+        return spin_node(cls, [f'plate-saturation-{argv[1]}'] + argv[2:])
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (FileNotFoundError, FileExistsError, ValueError, RuntimeError) as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

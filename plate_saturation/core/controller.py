@@ -1,0 +1,216 @@
+# Copyright 2026 The plate_saturation authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The saturation controller: a second-order filter coupled quadratically.
+
+The controller of thesis eqs. 2.37-2.38, in the transfer-function form a
+Simulink/dSPACE implementation uses (unity DC gain)::
+
+    v'' + 2*xi*v' + lambda^2*v = lambda^2 * alpha * w * v      (eq. 2.38)
+    command = gamma * v^2                 (position coupling, eq. 2.37)
+    command = -gamma * v'^2 / lambda^2    (velocity coupling, eq. 3.4)
+
+with ``w`` the feedback signal in V, ``xi`` in 1/s, ``alpha`` and ``gamma``
+in 1/V and ``lambda = 2*pi*frequency``. The thesis's own coefficient on the
+right of eq. 2.38 is therefore ``lambda^2 * alpha`` in this form; the
+perturbation-theory mapping is in :mod:`plate_saturation.core.theory`.
+
+Between two samples the feedback ``w`` is held (as the DAC/ADC of a digital
+controller holds it), which makes eq. 2.38 a linear oscillator with constant
+coefficients over the step; it is advanced with its exact 2x2 transition
+matrix, so the integration adds no numerical damping or frequency error.
+"""
+
+from dataclasses import dataclass, replace
+import math
+
+__all__ = ['ControllerGains', 'SaturationController', 'oscillator_transition']
+
+COUPLINGS = ('position', 'velocity')
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """Validated, immutable settings of one saturation controller.
+
+    Parameters
+    ----------
+    alpha : float
+        Feedback gain in 1/V (thesis: 0.005 to 0.5), eq. 2.38.
+    gamma : float
+        Control gain in 1/V (the thesis's K1 of eq. 2.37).
+    xi : float
+        Controller damping in 1/s (thesis: 0.01 to 0.1), eq. 2.38.
+    frequency : float
+        Controller natural frequency lambda/(2*pi) in Hz; set to half the
+        frequency of the mode to control (two-to-one internal resonance).
+    coupling : str
+        ``'position'`` (gamma*v^2, eq. 2.37) or ``'velocity'``
+        (-gamma*v'^2/lambda^2, eq. 3.4).
+    square_output : bool
+        True for a PZT (the controller squares). False when the actuator
+        squares (unbiased Terfenol-D, sec. 6.2): the output is then
+        gamma*v (position) or gamma*v'/lambda (velocity).
+    divergence_limit : float
+        |v| in V beyond which the controller declares runaway (thesis
+        Fig. 3.2h) and stops itself rather than produce inf/NaN.
+    """
+
+    alpha: float = 0.05
+    gamma: float = 1.0
+    xi: float = 0.05
+    frequency: float = 8.95
+    coupling: str = 'position'
+    square_output: bool = True
+    divergence_limit: float = 1.0e3
+
+    def validate(self) -> 'ControllerGains':
+        """Check every field; raise ValueError naming the first bad one."""
+        for name in ('alpha', 'gamma', 'xi', 'frequency', 'divergence_limit'):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f'{name} must be a finite number, got {value!r}')
+        if self.xi < 0.0:
+            raise ValueError(f'xi must be >= 0 1/s, got {self.xi}')
+        if self.frequency <= 0.0:
+            raise ValueError(f'frequency must be > 0 Hz, got {self.frequency}')
+        if self.divergence_limit <= 0.0:
+            raise ValueError('divergence_limit must be > 0 V')
+        if self.coupling not in COUPLINGS:
+            raise ValueError(f"coupling must be one of {COUPLINGS}, got {self.coupling!r}")
+        return self
+
+    @property
+    def lam(self) -> float:
+        """Controller natural frequency lambda = 2*pi*frequency in rad/s."""
+        return 2.0 * math.pi * self.frequency
+
+    def with_changes(self, **changes) -> 'ControllerGains':
+        """Return a validated copy with some fields replaced."""
+        return replace(self, **changes).validate()
+
+
+def oscillator_transition(stiffness: float, damping: float, h: float):
+    """Exact transition matrix of x'' + 2*damping*x' + stiffness*x = 0 over h.
+
+    Closed form of ``expm([[0, 1], [-stiffness, -2*damping]] * h)`` used to
+    advance eq. 2.38 with the feedback held over the step. ``stiffness`` may
+    be negative (the parametric term alpha*w can exceed one).
+
+    Returns
+    -------
+    tuple of float
+        ``(m00, m01, m10, m11)``, row-major.
+    """
+    m = -damping
+    q = damping * damping - stiffness
+    decay = math.exp(m * h)
+    if q < -1e-12:
+        om = math.sqrt(-q)
+        c = math.cos(om * h)
+        s = math.sin(om * h) / om
+    elif q > 1e-12:
+        mu = math.sqrt(q)
+        c = math.cosh(mu * h)
+        s = math.sinh(mu * h) / mu
+    else:
+        c = 1.0
+        s = h
+    # expm(A h) = e^{m h} [ c I + s (A - m I) ], A - m I = [[d, 1], [-k, -d]]
+    return (decay * (c + s * damping), decay * s,
+            -decay * s * stiffness, decay * (c - s * damping))
+
+
+class SaturationController:
+    """Sample-by-sample saturation controller with explicit state (v, v').
+
+    Parameters
+    ----------
+    gains : ControllerGains
+        Validated gains.
+    dt : float
+        Sample period in s.
+
+    Notes
+    -----
+    :meth:`step` implements a strictly proper sampled controller: the
+    command for sample k depends on the state at t_k only, then the state is
+    advanced to t_{k+1} with w_k held. Gains can be swapped with
+    :meth:`set_gains` at any sample without touching (v, v'), so a live
+    change of frequency, xi or alpha does not kick the controller.
+    """
+
+    def __init__(self, gains: ControllerGains, dt: float):
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f'dt must be a positive finite time, got {dt!r}')
+        self.dt = float(dt)
+        self.v = 0.0
+        self.dv = 0.0
+        self.diverged = False
+        self._w = 0.0
+        self._cache_key = None
+        self._phi = None
+        self.set_gains(gains)
+
+    def set_gains(self, gains: ControllerGains) -> None:
+        """Swap in new gains at once; the state (v, v') stays continuous."""
+        self.gains = gains.validate()
+        self._cache_key = None
+
+    def reset(self, v: float = 0.0, dv: float = 0.0) -> None:
+        """Set the state, e.g. the initial displacement v(0) of Fig. 5.2."""
+        self.v = float(v)
+        self.dv = float(dv)
+        self.diverged = False
+
+    def output(self) -> float:
+        """Command for the present state (eq. 2.37 or eq. 3.4)."""
+        g = self.gains
+        if g.coupling == 'position':
+            return g.gamma * self.v * self.v if g.square_output else g.gamma * self.v
+        lam = g.lam
+        if g.square_output:
+            return -g.gamma * self.dv * self.dv / (lam * lam)
+        return g.gamma * self.dv / lam
+
+    def step(self, w: float) -> float:
+        """Return the command for this sample, then advance by dt with w held.
+
+        A non-finite ``w`` (a sensor fault) is replaced by the last finite
+        feedback, so NaN never enters the state. If the state leaves
+        ``divergence_limit`` the controller sets :attr:`diverged`, zeroes its
+        state and outputs 0 until :meth:`reset`.
+        """
+        if self.diverged:
+            return 0.0
+        if math.isfinite(w):
+            self._w = w
+        else:
+            w = self._w
+        command = self.output()
+        g = self.gains
+        lam2 = g.lam * g.lam
+        stiffness = lam2 * (1.0 - g.alpha * w)
+        key = (stiffness, g.xi)
+        if key != self._cache_key:
+            self._phi = oscillator_transition(stiffness, g.xi, self.dt)
+            self._cache_key = key
+        m00, m01, m10, m11 = self._phi
+        v, dv = self.v, self.dv
+        self.v = m00 * v + m01 * dv
+        self.dv = m10 * v + m11 * dv
+        if not (abs(self.v) <= g.divergence_limit and math.isfinite(self.dv)):
+            self.diverged = True
+            self.v = 0.0
+            self.dv = 0.0
+        return command

@@ -1,0 +1,107 @@
+# Copyright 2026 The plate_saturation authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Assemble the modal model of eq. 2.35 from mode shapes, patches and gage.
+
+This is where the geometry of the experiment (thesis sec. 5.1) meets the
+mode shapes: modal participation of the base motion (eq. 2.35's P_m), the
+patch gains (eq. 2.36 with C1 of eqs. 2.27-2.29), and the gage readout.
+"""
+
+import numpy as np
+
+from .materials import (ALUMINIUM, GagePosition, INCH, Material, PatchGeometry, PZT_5A,
+                        THESIS_GAGE, THESIS_PLATE)
+from .modal import ModalModel
+from .pzt import patch_gain, pzt_c1
+
+__all__ = ['THESIS_MODE1_PATCH', 'plate_modal_model', 'thesis_plate_model']
+
+THESIS_MODE1_PATCH = PatchGeometry(0.05 * INCH, 1.35 * INCH, 4.125 * INCH, 4.875 * INCH)
+"""Mode-1 PZT pair: 1.3 in (along x) by 0.75 in at the root, centred across
+the width -- the gain maximum of Table 4.1 (node (1, 20)), 0.05 in clear of
+the clamp fixture."""
+
+
+def plate_modal_model(shapes, frequencies_hz, damping_ratios, patches,
+                      gage: GagePosition = THESIS_GAGE,
+                      plate_material: Material = ALUMINIUM,
+                      pzt_material: Material = PZT_5A, polarities=None) -> ModalModel:
+    """Modal model of a base-excited plate with PZT pairs (eqs. 2.33-2.36).
+
+    Parameters
+    ----------
+    shapes : object
+        Mass-normalised shapes (eq. 2.33) with ``integral_phi(n)``,
+        ``dphi_dx``, ``dphi_dy`` and ``surface_strain(n, x, y)``, and a
+        ``geometry`` with ``thickness``.
+    frequencies_hz, damping_ratios : sequence of float
+        One per mode used (the count sets N).
+    patches : sequence of PatchGeometry
+        One entry per actuator input.
+    gage : GagePosition
+        Strain-gage location.
+    polarities : sequence of {+1, -1}, optional
+        Wiring of each patch pair. By default each pair is wired so that a
+        positive voltage puts the gage in tension through the mode it drives
+        hardest (largest |Gamma_nj * S_n| / omega_n^2): with that convention
+        positive alpha and gamma give the energy-absorbing branch
+        (alpha_hat*gamma_hat > 0 in eq. 2.60), as the thesis's positive gains
+        do on the real rig, whose leads were connected that way.
+
+    Returns
+    -------
+    ModalModel
+        P_n = rho*h*int phi_n dA, Gamma_nj = eq. 2.36, gage microstrain per q_n.
+    """
+    h = shapes.geometry.thickness
+    areal = plate_material.density * h
+    count = len(frequencies_hz)
+    participation = tuple(areal * float(shapes.integral_phi(n)) for n in range(count))
+    strain = np.array([1e6 * float(np.asarray(shapes.surface_strain(n, gage.x, gage.y)))
+                       for n in range(count)])
+    gains = np.zeros((count, len(patches)))
+    for j, patch in enumerate(patches):
+        c1 = pzt_c1(plate_material, h, pzt_material, patch.thickness)
+        gains[:, j] = [patch_gain(shapes, n, patch, c1) for n in range(count)]
+    omega2 = (2.0 * np.pi * np.asarray(frequencies_hz, dtype=float)) ** 2
+    for j in range(len(patches)):
+        if polarities is None:
+            authority = gains[:, j] * strain / omega2
+            sign = 1.0 if authority[np.argmax(np.abs(authority))] >= 0.0 else -1.0
+        else:
+            sign = float(polarities[j])
+            if sign not in (1.0, -1.0):
+                raise ValueError('polarities must be +1 or -1')
+        gains[:, j] *= sign
+    actuation = tuple(tuple(float(g) for g in row) for row in gains)
+    names = tuple(getattr(shapes, 'types', [''] * count)[:count])
+    return ModalModel(tuple(float(f) for f in frequencies_hz),
+                      tuple(float(z) for z in damping_ratios),
+                      participation, actuation, tuple(float(v) for v in strain), names).validate()
+
+
+def thesis_plate_model(frequencies_hz=(17.9,), damping_ratios=(0.005,), patches=None,
+                       shapes=None) -> ModalModel:
+    """The thesis's plate (sec. 5.1) with the mode-1 patch at the root.
+
+    Mode shapes default to the beam-function approximation of the bending
+    modes (:class:`~plate_saturation.core.beam_modes.BeamFunctionPlate`);
+    frequencies default to the measured 17.9 Hz (sec. 5.1).
+    """
+    from .beam_modes import BeamFunctionPlate
+    if shapes is None:
+        shapes = BeamFunctionPlate(THESIS_PLATE, ALUMINIUM, count=len(frequencies_hz))
+    if patches is None:
+        patches = (THESIS_MODE1_PATCH,)
+    return plate_modal_model(shapes, frequencies_hz, damping_ratios, patches)

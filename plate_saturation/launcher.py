@@ -1,0 +1,517 @@
+# Copyright 2026 The plate_saturation authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""``plate-saturation run``: start the graph from a config, record it, report.
+
+Arrangements (DESIGN sec. 6):
+
+* composed (default): the five nodes in this process on one EventsExecutor,
+  the rclpy counterpart of an rclcpp component container;
+* ``--processes``: one process per node, as ``ros2 run`` starts them.
+
+Either way the bag recorder runs in a process of its own (as ``ros2 bag
+record`` would), so recording uses the second core. The plant is launched
+with ``autostart: false`` and started only once every endpoint of the loop --
+recorder included -- is matched, so the first sample reaches everyone and
+the run is deterministic.
+"""
+
+import copy
+import datetime
+import json
+import math
+import os
+from pathlib import Path
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+
+from .graph import EXECUTABLES, LOOP_TOPICS
+
+__all__ = ['find_config', 'merged_parameters', 'run_experiment', 'isolate_environment']
+
+
+def isolate_environment(env=None) -> dict:
+    """Keep DDS on this machine and in a domain of its own (DESIGN sec. 7).
+
+    Sets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless already set, and
+    a random ``ROS_DOMAIN_ID`` in [1, 101] unless already set -- export
+    either yourself to join a real multi-machine rig.
+    """
+    env = os.environ if env is None else env
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if 'ROS_DOMAIN_ID' not in env:
+        env['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101))
+    return env
+
+
+def config_dirs():
+    """Where experiment configs are looked up, in order."""
+    dirs = [Path.cwd() / 'config']
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) + [sys.prefix]:
+        if prefix:
+            dirs.append(Path(prefix) / 'share' / 'plate_saturation' / 'config')
+    dirs.append(Path(__file__).resolve().parents[1] / 'config')
+    return dirs
+
+
+def find_config(experiment: str) -> Path:
+    """``config/EXPERIMENT.yaml`` (or a path to a YAML file)."""
+    p = Path(experiment)
+    if p.suffix in ('.yaml', '.yml') and p.is_file():
+        return p
+    for d in config_dirs():
+        candidate = d / f'{experiment}.yaml'
+        if candidate.is_file():
+            return candidate
+    known = sorted({c.stem for d in config_dirs() if d.is_dir() for c in d.glob('*.yaml')})
+    raise FileNotFoundError(f'no experiment {experiment!r}; known: {", ".join(known)}')
+
+
+def parse_set(items):
+    """``NODE.PARAM=VALUE`` strings -> {node: {param: value}} (YAML values)."""
+    out = {}
+    for item in items or ():
+        try:
+            key, value = item.split('=', 1)
+            node, param = key.rsplit('.', 1)
+        except ValueError:
+            raise ValueError(f'--set expects NODE.PARAM=VALUE, got {item!r}')
+        out.setdefault(node, {})[param] = yaml.safe_load(value)
+    return out
+
+
+def merged_parameters(config: Path, overrides: dict) -> dict:
+    """The config's YAML with per-node overrides applied (ros__parameters form)."""
+    data = yaml.safe_load(Path(config).read_text()) or {}
+    data = copy.deepcopy(data)
+    for node, params in overrides.items():
+        key = node if node in data else next(
+            (k for k in data if k.strip('/').split('/')[-1] == node), node)
+        data.setdefault(key, {}).setdefault('ros__parameters', {}).update(params)
+    return data
+
+
+def _node_params(data: dict, exe: str) -> dict:
+    merged = dict(data.get('/**', {}).get('ros__parameters', {}))
+    for key, value in data.items():
+        if key != '/**' and key.strip('/').split('/')[-1] == exe:
+            merged.update(value.get('ros__parameters', {}))
+    return merged
+
+
+class _Recorder:
+    """The recorder subprocess, driven over its --control JSON lines."""
+
+    def __init__(self, bag, storage, sample_rate, sample_topics, env):
+        cmd = [sys.executable, '-m', 'plate_saturation.recording', '-o', str(bag),
+               '-s', storage, '--control', '--sample-rate', str(sample_rate),
+               '--sample-topics', *sample_topics]
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True, env=env, start_new_session=True)
+        self.subscribed = set()
+        self.closed = None
+
+    def poll_events(self, timeout=0.0):
+        import select
+        while True:
+            ready, _, _ = select.select([self.proc.stdout], [], [], timeout)
+            if not ready:
+                return
+            line = self.proc.stdout.readline()
+            if not line:
+                return
+            event = json.loads(line)
+            if event['event'] == 'subscribed':
+                self.subscribed = set(event['topics'])
+            elif event['event'] == 'closed':
+                self.closed = event
+                return
+            timeout = 0.0
+
+    def finish(self, expect, timeout=60.0):
+        """Ask for the expected counts, wait for the bag to close."""
+        try:
+            self.proc.stdin.write(json.dumps({'expect': expect, 'timeout': timeout}) + '\n')
+            self.proc.stdin.flush()
+        except BrokenPipeError:
+            pass
+        end = time.monotonic() + timeout + 10.0
+        while self.closed is None and time.monotonic() < end and self.proc.poll() is None:
+            self.poll_events(0.2)
+        self.poll_events(0.0)
+        self.stop()
+        return self.closed
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        if self.closed is None and self.proc.stdout:
+            for line in self.proc.stdout.read().splitlines():
+                try:
+                    event = json.loads(line)
+                except ValueError:
+                    continue
+                if event.get('event') == 'closed':
+                    self.closed = event
+
+
+def run_experiment(experiment='mode1', out=None, duration=None, sets=(), processes=False,
+                   storage='mcap', realtime=False, plot=True, log=print) -> dict:
+    """Run an experiment end to end; return the summary (also in out/summary.json)."""
+    isolate_environment()
+    config = find_config(experiment)
+    name = Path(config).stem
+    overrides = parse_set(sets)
+    plant_over = overrides.setdefault('plant', {})
+    if duration is not None:
+        plant_over['duration'] = float(duration)
+    if realtime:
+        plant_over['real_time_factor'] = 1.0
+    plant_over['autostart'] = False
+    data = merged_parameters(config, overrides)
+    plant_params = _node_params(data, 'plant')
+    ctrl_params = _node_params(data, 'saturation_controller')
+    fs = float(plant_params.get('sample_rate', 2000.0))
+    run_duration = float(plant_params.get('duration', 0.0))
+    if run_duration <= 0.0:
+        raise ValueError('run needs a finite plant duration (--duration S)')
+    if out is None:
+        stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+        out = Path('runs') / f'{name}-{stamp}'
+    out = Path(out)
+    if (out / 'bag').exists():
+        raise FileExistsError(f'{out / "bag"} exists; choose another --out')
+    out.mkdir(parents=True, exist_ok=True)
+    params_file = out / 'params.yaml'
+    params_file.write_text(yaml.safe_dump(data, sort_keys=False))
+    env = dict(os.environ)
+    log(f'experiment {name}: {config} -> {out} (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, '
+        f'{"processes" if processes else "composed"})')
+    sample_topics = ['/' + t for t in LOOP_TOPICS]
+    recorder = _Recorder(out / 'bag', storage, fs, sample_topics, env)
+    expected_topics = set(sample_topics) | {'/clock', '/parameter_events'}
+    runner = (_ProcessesRunner if processes else _ComposedRunner)(params_file, env, log)
+    interrupted = False
+    wall0 = time.monotonic()
+    try:
+        runner.start()
+        deadline = time.monotonic() + 60.0
+        while not expected_topics <= recorder.subscribed:
+            recorder.poll_events(0.1)
+            if recorder.proc.poll() is not None:
+                raise RuntimeError(f'the recorder exited with status {recorder.proc.returncode}')
+            runner.spin(0.05)
+            if time.monotonic() > deadline:
+                raise RuntimeError('recorder did not see the graph within 60 s: missing '
+                                   + ', '.join(sorted(expected_topics - recorder.subscribed)))
+        runner.wait_matched(deadline)
+        log(f'graph connected; recording {len(recorder.subscribed)} topics; running '
+            f'{run_duration:g} s of simulated time at {fs:g} samples/s')
+        wall_start = time.monotonic()
+        runner.start_plant()
+        last = time.monotonic()
+        while not runner.done():
+            runner.spin(0.2)
+            recorder.poll_events(0.0)
+            if time.monotonic() - last > 5.0:
+                last = time.monotonic()
+                t = runner.sim_time()
+                if t is not None:
+                    log(f'  t = {t:6.1f} s simulated, {t * fs / (last - wall_start):8.0f} '
+                        'steps/s')
+        wall_run = time.monotonic() - wall_start
+    except KeyboardInterrupt:
+        interrupted = True
+        wall_run = time.monotonic() - wall0
+        log('interrupted: closing the bag')
+    finally:
+        params = runner.parameters()
+        published = runner.published()
+        runner.stop()
+    if not published and not interrupted:
+        # separate processes: every loop topic carries one message per sample
+        steps = int(round(run_duration * fs))
+        published = {t: steps for t in sample_topics}
+    expect = {t: n for t, n in published.items() if t in sample_topics}
+    closed = recorder.finish(expect if not interrupted else {}, timeout=120.0)
+    summary = summarize(out, name, data, params, closed, published, fs, run_duration,
+                        wall_run, interrupted, ctrl_params)
+    (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=_json_default))
+    if plot:
+        _plot(out, name, summary, ctrl_params)
+    return summary
+
+
+def _json_default(o):
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return str(o)
+
+
+def summarize(out, name, data, params, closed, published, fs, duration, wall_run,
+              interrupted, ctrl_params) -> dict:
+    """Build summary.json from the bag (the bag is the record, not memory)."""
+    from .bagtools import bag_info, read_float64
+    from .report import steady_amplitudes
+    bag = out / 'bag'
+    info = bag_info(bag)
+    series = read_float64(bag)
+    topics = {t: v['count'] for t, v in info['topics'].items()}
+    plant = _node_params(data, 'plant')
+    f_ex = float(plant.get('excitation_frequency', 17.9))
+    strain = next((v for k, v in series.items() if k.endswith('sensor/strain')), None)
+    sim_duration = info['duration_s'] + 1.0 / fs
+    amps = {}
+    if strain is not None:
+        amps = steady_amplitudes(strain[0], strain[1], f_ex,
+                                 float(ctrl_params.get('enable_at', -1.0)),
+                                 float(ctrl_params.get('disable_at', -1.0)), duration)
+    count_mismatch = {t: {'published': n, 'recorded': topics.get(t, 0)}
+                      for t, n in published.items() if topics.get(t, 0) != n}
+    summary = {
+        'experiment': name,
+        'complete': not interrupted and not count_mismatch,
+        'duration_s': duration,
+        'simulated_s': sim_duration,
+        'sample_rate_hz': fs,
+        'uncontrolled_amplitude': amps.get('uncontrolled_amplitude'),
+        'controlled_amplitude': amps.get('controlled_amplitude'),
+        'reduction_db': amps.get('reduction_db'),
+        'recovered_amplitude': amps.get('recovered_amplitude'),
+        'amplitude_unit': 'microstrain (lock-in at the excitation frequency)',
+        'amplitude_windows_s': {'uncontrolled': amps.get('uncontrolled_window_s'),
+                                'controlled': amps.get('controlled_window_s')},
+        'topics': topics,
+        'published': published,
+        'count_mismatch': count_mismatch,
+        'wall_time_s': wall_run,
+        'real_time_factor_achieved': (sim_duration / wall_run) if wall_run > 0 else None,
+        'steps_per_second': (sim_duration * fs / wall_run) if wall_run > 0 else None,
+        'parameters': params,
+        'bag': str(bag),
+        'storage': info['storage'],
+        'ros_domain_id': int(os.environ.get('ROS_DOMAIN_ID', '0')),
+    }
+    return summary
+
+
+def _plot(out, name, summary, ctrl_params):
+    from .bagtools import read_float64
+    from .report import plot_run
+    series = read_float64(out / 'bag', topics=None)
+    marks = [m for m in (float(ctrl_params.get('enable_at', -1)),
+                         float(ctrl_params.get('disable_at', -1))) if m >= 0]
+    r = summary.get('reduction_db')
+    title = f'{name}: reduction {r:.1f} dB' if isinstance(r, float) and math.isfinite(r) \
+        else name
+    plot_run(series, out / f'{name}.png', title=title, marks=marks)
+
+
+class _ComposedRunner:
+    """The five nodes in this process on one EventsExecutor."""
+
+    def __init__(self, params_file, env, log):
+        self.params_file = params_file
+        self.log = log
+        self.nodes = {}
+
+    def start(self):
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+        from .graph import create_nodes
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context,
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.nodes = create_nodes(self.context, self.params_file)
+        self.executor = EventsExecutor(context=self.context)
+        for node in self.nodes.values():
+            self.executor.add_node(node)
+        self.plant = self.nodes['plant']
+        from rclpy.task import Future
+        self._never = Future()
+
+    def spin(self, seconds):
+        self.executor.spin_until_future_complete(self.plant.done_future, timeout_sec=seconds)
+
+    def _publishers(self):
+        from .nodes.common import SamplePublisher
+        for node in self.nodes.values():
+            for value in vars(node).values():
+                if isinstance(value, SamplePublisher):
+                    yield value
+
+    def wait_matched(self, deadline):
+        # each loop publisher: its in-graph subscribers plus the recorder
+        need = {}
+        for pub in self._publishers():
+            local = sum(1 for node in self.nodes.values()
+                        for sub in node.subscriptions if sub.topic_name == pub.topic)
+            need[pub.topic] = local + 1
+        while True:
+            missing = [p.topic for p in self._publishers()
+                       if p.pub.get_subscription_count() < need[p.topic]]
+            if not missing:
+                return
+            if time.monotonic() > deadline:
+                raise RuntimeError('loop not connected: ' + ', '.join(missing))
+            self.spin(0.05)
+
+    def start_plant(self):
+        self.plant.start()
+
+    def done(self):
+        return self.plant.done
+
+    def sim_time(self):
+        return self.plant.plant.t
+
+    def published(self):
+        return {p.topic: p.count for p in self._publishers()}
+
+    def parameters(self):
+        out = {}
+        for node in self.nodes.values():
+            names = sorted(node._parameters)
+            out[node.get_fully_qualified_name()] = {
+                n: node.get_parameter(n).value for n in names}
+        return out
+
+    def stop(self):
+        import rclpy
+        for node in self.nodes.values():
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.nodes = {}
+        rclpy.try_shutdown(context=self.context)
+
+
+class _ProcessesRunner:
+    """One process per node (``plate-saturation node EXE``), watched from here."""
+
+    def __init__(self, params_file, env, log):
+        self.params_file = params_file
+        self.env = env
+        self.log = log
+        self.procs = {}
+        self._published = {}
+
+    def start(self):
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+        for exe in EXECUTABLES:
+            cmd = [sys.executable, '-m', 'plate_saturation.cli', 'node', exe, '--ros-args',
+                   '--params-file', str(self.params_file)]
+            self.procs[exe] = subprocess.Popen(cmd, env=self.env, start_new_session=True)
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context,
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.monitor = rclpy.create_node('run_monitor', context=self.context)
+        self.executor = EventsExecutor(context=self.context)
+        self.executor.add_node(self.monitor)
+        from rclpy.task import Future
+        self._never = Future()
+        self._sim = None
+        from rosgraph_msgs.msg import Clock
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        self.monitor.create_subscription(
+            Clock, '/clock', self._on_clock,
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+
+    def _on_clock(self, msg):
+        self._sim = msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    def spin(self, seconds):
+        self.executor.spin_until_future_complete(self._never, timeout_sec=seconds)
+        for exe, proc in self.procs.items():
+            code = proc.poll()
+            if code not in (None, 0) and exe != 'plant':
+                raise RuntimeError(f'node {exe} exited with status {code}')
+
+    def wait_matched(self, deadline):
+        need = {'/plant/gage_voltage': 2, '/plant/base_acceleration': 1,
+                '/sensor/strain': 1, '/sensor/feedback': 3, '/controller/state': 1,
+                '/controller/command': 2, '/actuator/voltage': 2}
+        while True:
+            missing = [t for t, n in need.items() if self.monitor.count_subscribers(t) < n]
+            if not missing:
+                break
+            if time.monotonic() > deadline:
+                raise RuntimeError('loop not connected: ' + ', '.join(missing))
+            self.spin(0.05)
+
+    def start_plant(self):
+        from rclpy.parameter import Parameter
+        from rclpy.parameter_client import AsyncParameterClient
+        client = AsyncParameterClient(self.monitor, '/plant')
+        if not client.wait_for_services(timeout_sec=10.0):
+            raise RuntimeError('plant parameter services not available')
+        future = client.set_parameters([Parameter('autostart', Parameter.Type.BOOL, True)])
+        self.executor.spin_until_future_complete(future, timeout_sec=10.0)
+        result = future.result()
+        if not result or not result.results[0].successful:
+            raise RuntimeError('could not start the plant')
+
+    def done(self):
+        return self.procs['plant'].poll() is not None
+
+    def sim_time(self):
+        return self._sim
+
+    def published(self):
+        return self._published
+
+    def parameters(self):
+        from rclpy.parameter_client import AsyncParameterClient
+        out = {}
+        for node in ('/sensor_filter', '/frequency_estimator', '/saturation_controller',
+                     '/actuator_driver'):
+            client = AsyncParameterClient(self.monitor, node)
+            if not client.wait_for_services(timeout_sec=2.0):
+                continue
+            fut = client.list_parameters()
+            self.executor.spin_until_future_complete(fut, timeout_sec=5.0)
+            if not fut.done():
+                continue
+            names = list(fut.result().result.names)
+            fut = client.get_parameters(names)
+            self.executor.spin_until_future_complete(fut, timeout_sec=5.0)
+            if not fut.done():
+                continue
+            from rclpy.parameter import parameter_value_to_python
+            out[node] = {n: parameter_value_to_python(v)
+                         for n, v in zip(names, fut.result().values)}
+        return out
+
+    def stop(self):
+        import rclpy
+        for proc in self.procs.values():
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        for proc in self.procs.values():
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        self.monitor.destroy_node()
+        rclpy.try_shutdown(context=self.context)

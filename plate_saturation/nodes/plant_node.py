@@ -1,0 +1,349 @@
+# Copyright 2026 The plate_saturation authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""plant: the simulated, base-excited cantilever plate (thesis ch. 2-3, 5.1).
+
+Publishes per sample ``plant/gage_voltage`` (V, conditioning-amplifier
+output incl. sensor noise) and ``plant/base_acceleration`` (mg), and
+``/clock`` every ``clock_period`` of simulated time; subscribes one
+``actuator/voltage``-type topic per PZT pair (``actuator_inputs``).
+
+Lockstep (DESIGN sec. 4): after publishing sample k the plant waits for one
+sample on each actuator input, then integrates eq. 2.35 exactly to k+1 with
+those voltages held. An input that stops arriving is held at its last value
+after ``input_timeout`` wall seconds, with a warning, so the plant never
+hangs. ``real_time_factor`` paces the loop against the steady wall clock
+(0 = as fast as the graph goes).
+
+Mode shapes come from the package's own Rayleigh-Ritz plate solver
+(:mod:`plate_saturation.core.plate_modes`), patch gains from eq. 2.36 with
+C1 of eqs. 2.27-2.29, and the gage from the bending strain at the gage
+position (inverse of eq. 5.1 to volts).
+"""
+
+import math
+import time
+
+import numpy as np
+from plate_saturation.core.materials import INCH, PatchGeometry
+from plate_saturation.core.modal import ExcitationSettings, ModalPlant
+from plate_saturation.core.plate_modes import solve_plate_modes
+from plate_saturation.core.sensor import GageBridge
+from plate_saturation.core.structures import plate_modal_model, THESIS_MODE1_PATCH
+from plate_saturation.nodes.common import (decode_float64, ParamSpec, SamplePublisher,
+                                           sample_qos, SettingsNode, spin_node)
+from rclpy.clock import Clock, ClockType
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import Float64
+
+_P = THESIS_MODE1_PATCH
+DEFAULT_PATCHES = [_P.x1 / INCH, _P.x2 / INCH, _P.y1 / INCH, _P.y2 / INCH]
+MAX_MODES = 12
+
+
+class PlantSettings:
+    """Immutable plant settings: the modal model and the excitation."""
+
+    __slots__ = ('model', 'excitation', 'values')
+
+    def __init__(self, model, excitation, values):
+        self.model = model
+        self.excitation = excitation
+        self.values = values
+
+
+_SHAPES = {}
+
+
+def _plate_shapes(count):
+    if count not in _SHAPES:
+        _SHAPES[count] = solve_plate_modes(count=count)
+    return _SHAPES[count]
+
+
+class PlantNode(SettingsNode):
+    """The simulated plate and its shaker."""
+
+    SPECS = (
+        ParamSpec('structure', 'plate', 'Structure: plate (thesis ch. 2-5) or beam (ch. 6).',
+                  kind='string', choices=('plate', 'beam'), read_only=True),
+        ParamSpec('modes', 1, 'Number of modes integrated (eq. 2.35).', kind='integer',
+                  low=1, high=MAX_MODES),
+        ParamSpec('mode_frequencies', [0.0], 'Natural frequency per mode, Hz; 0 or missing '
+                  'entries take the plate solver\'s value (e.g. [17.9, 36.8] = measured).',
+                  kind='double_array', low=0.0, high=1.0e5),
+        ParamSpec('damping_ratios', [0.005], 'Modal damping ratio per mode; the last entry '
+                  'repeats for further modes.', kind='double_array', low=0.0, high=0.99),
+        ParamSpec('excitation_amplitude', 11.95, 'Shaker base acceleration amplitude, mg.',
+                  low=0.0, high=1.0e6),
+        ParamSpec('excitation_frequency', 17.9, 'Shaker frequency, Hz.', low=0.01,
+                  high=1.0e5),
+        ParamSpec('excitation_noise', 0.0, 'Broadband base-acceleration noise, mg rms.',
+                  low=0.0, high=1.0e6),
+        ParamSpec('sensor_noise', 0.0005, 'Gage-amplifier output noise, V rms.', low=0.0,
+                  high=100.0),
+        ParamSpec('patches', DEFAULT_PATCHES, 'PZT pairs, four numbers each: x1, x2, y1, y2 '
+                  'in inches (x from the clamp).', kind='double_array', low=0.0, high=100.0,
+                  read_only=True),
+        ParamSpec('actuator_inputs', ['actuator/voltage'], 'One patch-voltage topic per PZT '
+                  'pair, V.', kind='string_array', read_only=True),
+        ParamSpec('start_steady', True, 'Start on the open-loop steady state (the shaker has '
+                  'been running), not at rest.', kind='bool', read_only=True),
+        ParamSpec('real_time_factor', 0.0, 'Pacing against the wall clock: 1 = real time, '
+                  '0 = as fast as possible.', low=0.0, high=1000.0),
+        ParamSpec('duration', 0.0, 'Simulated time to run, s (0 = forever).', low=0.0,
+                  high=1.0e7),
+        ParamSpec('seed', 0, 'Seed of the noise generators.', kind='integer', low=0,
+                  high=2 ** 31 - 1, read_only=True),
+        ParamSpec('input_timeout', 0.5, 'Wall seconds to wait for an actuator sample before '
+                  'holding the last one.', low=1e-3, high=3600.0),
+        ParamSpec('clock_period', 0.01, 'Simulated seconds between /clock messages.',
+                  low=0.0, high=10.0),
+        ParamSpec('autostart', True, 'Start stepping once the loop is connected; set true '
+                  'later to start a plant launched with false.', kind='bool'),
+        ParamSpec('startup_delay', 0.5, 'Wall seconds to wait after the loop connects '
+                  'before the first sample.', low=0.0, high=60.0),
+    )
+
+    def __init__(self, **kwargs):
+        super().__init__('plant', **kwargs)
+        self.done_future = Future()
+        v = self.values
+        if v['structure'] != 'plate':
+            raise ValueError('structure beam is not available yet (thesis ch. 6 model '
+                             'pending); use structure plate')
+        self.plant = ModalPlant(self.settings.model, self.settings.excitation,
+                                self.sample_rate, seed=v['seed'],
+                                start_steady=v['start_steady'])
+        self.bridge = GageBridge()
+        self._rng = np.random.default_rng(v['seed'] + 7919)
+        self._noise = np.empty(0)
+        self._noise_i = 0
+        self.gage_pub = SamplePublisher(self, 'plant/gage_voltage')
+        self.base_pub = SamplePublisher(self, 'plant/base_acceleration')
+        self.clock_pub = self.create_publisher(ClockMsg, '/clock', QoSProfile(
+            depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self.clock_count = 0
+        inputs = v['actuator_inputs']
+        self._u = [0.0] * len(inputs)
+        self._got = [False] * len(inputs)
+        self.input_subs = []
+        for j, topic in enumerate(inputs):
+            self.input_subs.append(self.create_subscription(
+                Float64, topic, lambda raw, j=j: self.on_input(j, raw), sample_qos(),
+                raw=True))
+        self.awaiting = False
+        self.started = False
+        self.timeouts = 0
+        self._due_publish = False
+        self._sent_wall = 0.0
+        self._connected_wall = None
+        self._wall0 = None
+        self._k0 = 0
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._steady = steady
+        self._start_timer = self.create_timer(0.02, self._try_start, clock=steady)
+        self._watchdog = self.create_timer(0.05, self._check_inputs, clock=steady)
+        self._pace_timer = None
+        self._configure_pacing()
+
+    # -- settings -----------------------------------------------------------
+    def build(self, values):
+        if len(values['patches']) % 4 or not values['patches']:
+            raise ValueError('patches needs four numbers (x1, x2, y1, y2 in inches) per pair')
+        corners = values['patches']
+        patches = []
+        for i in range(0, len(corners), 4):
+            x1, x2, y1, y2 = (c * INCH for c in corners[i:i + 4])
+            if not (x2 > x1 and y2 > y1):
+                raise ValueError('each patch needs x2 > x1 and y2 > y1')
+            patches.append(PatchGeometry(x1, x2, y1, y2))
+        if len(patches) != len(values['actuator_inputs']):
+            raise ValueError('actuator_inputs needs one topic per patch '
+                             f'({len(patches)} patches)')
+        n = values['modes']
+        shapes = _plate_shapes(max(n, 6))
+        freqs = list(shapes.frequencies_hz[:n])
+        for i, f in enumerate(values['mode_frequencies'][:n]):
+            if f > 0.0:
+                freqs[i] = f
+        damping = list(values['damping_ratios'])
+        damping = (damping + [damping[-1]] * n)[:n]
+        model = plate_modal_model(shapes, freqs, damping, patches)
+        if values['excitation_frequency'] >= 0.5 * values['sample_rate']:
+            raise ValueError('excitation_frequency must lie below the Nyquist frequency')
+        if max(freqs) >= 0.5 * values['sample_rate']:
+            raise ValueError('mode frequencies must lie below the Nyquist frequency; '
+                             'lower modes or raise sample_rate')
+        excitation = ExcitationSettings(values['excitation_amplitude'],
+                                        values['excitation_frequency'],
+                                        values['excitation_noise']).validate()
+        return PlantSettings(model, excitation, dict(values))
+
+    def apply(self, settings, changed):
+        self.settings = settings
+        plant = self.plant
+        if 'modes' in changed and settings.model.modes != plant.model.modes:
+            new = ModalPlant(settings.model, settings.excitation, self.sample_rate,
+                             seed=self.values['seed'], start_steady=False)
+            m = min(new.model.modes, plant.model.modes)
+            new.x[:2 * m] = plant.x[:2 * m]
+            new.x[-2:] = plant.x[-2:]
+            new.k = plant.k
+            new._rng = plant._rng
+            self.plant = new
+        else:
+            if changed & {'mode_frequencies', 'damping_ratios'}:
+                plant.set_model(settings.model)
+            if changed & {'excitation_amplitude', 'excitation_frequency', 'excitation_noise'}:
+                plant.set_excitation(settings.excitation)
+        if 'real_time_factor' in changed:
+            self._configure_pacing()
+        if 'autostart' in changed and self.values['autostart']:
+            self._connected_wall = None
+
+    def _configure_pacing(self):
+        if self._pace_timer is not None:
+            self.destroy_timer(self._pace_timer)
+            self._pace_timer = None
+        rtf = self.values['real_time_factor']
+        self._wall0 = None
+        if rtf > 0.0:
+            period = max(min(1.0 / (self.sample_rate * rtf), 0.01), 1e-4)
+            self._pace_timer = self.create_timer(period, self._pace, clock=self._steady)
+
+    # -- stepping -------------------------------------------------------------
+    def _try_start(self):
+        if self.started or not self.values['autostart']:
+            return
+        connected = (self.gage_pub.pub.get_subscription_count() >= 1
+                     and all(s.get_publisher_count() >= 1 for s in self.input_subs))
+        if not connected:
+            self._connected_wall = None
+            return
+        now = time.monotonic()
+        if self._connected_wall is None:
+            self._connected_wall = now
+            return
+        if now - self._connected_wall < self.values['startup_delay']:
+            return
+        self.start()
+
+    def start(self):
+        """Publish the first sample (idempotent)."""
+        if self.started:
+            return
+        self.started = True
+        self.destroy_timer(self._start_timer)
+        self.get_logger().info(
+            f'plant running: {self.settings.model.modes} mode(s) '
+            f'{[round(f, 3) for f in self.settings.model.frequencies_hz]} Hz, '
+            f'{self.values["excitation_amplitude"]} mg at '
+            f'{self.values["excitation_frequency"]} Hz, {self.sample_rate:g} samples/s')
+        self._publish_sample()
+
+    def _sensor_noise(self):
+        sigma = self.values['sensor_noise']
+        if sigma <= 0.0:
+            return 0.0
+        if self._noise_i >= self._noise.size:
+            self._noise = self._rng.standard_normal(4096)
+            self._noise_i = 0
+        self._noise_i += 1
+        return sigma * float(self._noise[self._noise_i - 1])
+
+    def _publish_sample(self):
+        plant = self.plant
+        k = plant.k
+        period = self.values['clock_period']
+        decim = max(1, int(round(period * self.sample_rate))) if period > 0 else 1
+        if k % decim == 0:
+            msg = ClockMsg()
+            ns = int(round(k * 1e9 / self.sample_rate))
+            msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
+            self.clock_pub.publish(msg)
+            self.clock_count += 1
+        self.base_pub.publish(plant.base_acceleration_mg())
+        self.gage_pub.publish(self.bridge.to_volts(plant.strain()) + self._sensor_noise())
+        self.awaiting = True
+        self._sent_wall = time.monotonic()
+
+    def on_input(self, j, raw):
+        """An actuator sample: hold it; step when every input has answered."""
+        value = decode_float64(raw)
+        if math.isfinite(value):
+            self._u[j] = value
+        else:
+            self.warn.warn('nan', f'non-finite value on {self.input_subs[j].topic_name}; '
+                           'holding the last one')
+        if not self.awaiting:
+            return
+        self._got[j] = True
+        if all(self._got):
+            self._advance()
+
+    def _check_inputs(self):
+        if not self.awaiting:
+            return
+        if time.monotonic() - self._sent_wall > self.values['input_timeout']:
+            missing = [s.topic_name for s, g in zip(self.input_subs, self._got) if not g]
+            self.timeouts += 1
+            self.warn.warn('timeout', f'no sample on {", ".join(missing)} within '
+                           f'{self.values["input_timeout"]} s: holding the last input '
+                           f'({self.timeouts} timeouts)')
+            self._advance()
+
+    def _advance(self):
+        self.awaiting = False
+        for j in range(len(self._got)):
+            self._got[j] = False
+        plant = self.plant
+        plant.step(self._u)
+        duration = self.values['duration']
+        if duration > 0.0 and plant.k >= int(round(duration * self.sample_rate)):
+            if not self.done_future.done():
+                self.get_logger().info(f'run complete at t = {plant.t:.3f} s')
+                self.done_future.set_result(True)
+            return
+        if self._pace_timer is None:
+            self._publish_sample()
+        else:
+            self._due_publish = True
+
+    def _pace(self):
+        if not self._due_publish:
+            return
+        rtf = self.values['real_time_factor']
+        now = time.monotonic()
+        if self._wall0 is None:
+            self._wall0, self._k0 = now, self.plant.k
+        target = self._wall0 + (self.plant.k - self._k0) / (self.sample_rate * rtf)
+        if now >= target:
+            self._due_publish = False
+            self._publish_sample()
+
+    @property
+    def done(self) -> bool:
+        """True once ``duration`` of simulated time has run."""
+        return self.done_future.done()
+
+
+def main(args=None):
+    """Entry point of ``ros2 run plate_saturation plant``."""
+    return spin_node(PlantNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

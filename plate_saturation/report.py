@@ -1,0 +1,112 @@
+# Copyright 2026 The plate_saturation authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""What a run reports: steady amplitudes, the reduction in dB, the thesis-style plot.
+
+Amplitudes are measured by a lock-in at the excitation frequency (least-
+squares fit of offset + cos + sin over an integer number of excitation
+periods), on the same window length before the controller is switched on
+(uncontrolled) and just before it is switched off (controlled), as the
+thesis quotes Fig. 5.2's reduction.
+"""
+
+import math
+
+import numpy as np
+
+__all__ = ['lockin_amplitude', 'steady_amplitudes', 'plot_run']
+
+
+def lockin_amplitude(t, x, frequency_hz: float, start: float, stop: float) -> float:
+    """Amplitude of the ``frequency_hz`` component of x over [start, stop).
+
+    The window is shortened to a whole number of periods; returns NaN when
+    fewer than two periods or 8 samples are available.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    period = 1.0 / frequency_hz
+    periods = math.floor((stop - start) / period + 1e-9)
+    if periods < 2:
+        return math.nan
+    start = stop - periods * period
+    sel = (t >= start - 1e-12) & (t < stop - 1e-12)
+    if sel.sum() < 8:
+        return math.nan
+    ts = t[sel]
+    om = 2.0 * math.pi * frequency_hz
+    basis = np.column_stack([np.ones_like(ts), np.cos(om * ts), np.sin(om * ts)])
+    coef, *_ = np.linalg.lstsq(basis, x[sel], rcond=None)
+    return float(math.hypot(coef[1], coef[2]))
+
+
+def steady_amplitudes(t, strain, frequency_hz, enable_at, disable_at, duration,
+                      window=2.0) -> dict:
+    """Uncontrolled, controlled and recovered strain amplitudes and the reduction.
+
+    Windows of equal length ``window`` (s): [enable_at - window, enable_at),
+    [disable_at - window, disable_at) and [duration - window, duration).
+    """
+    window = min(window, enable_at) if enable_at > 0 else window
+    out = {'window_s': window}
+    if enable_at <= 0 or window <= 0:
+        out.update(uncontrolled_amplitude=math.nan, controlled_amplitude=math.nan,
+                   reduction_db=math.nan, recovered_amplitude=math.nan)
+        return out
+    u = lockin_amplitude(t, strain, frequency_hz, enable_at - window, enable_at)
+    stop = disable_at if disable_at > enable_at else duration
+    c = lockin_amplitude(t, strain, frequency_hz, stop - window, stop)
+    r = (lockin_amplitude(t, strain, frequency_hz, duration - window, duration)
+         if disable_at > enable_at and duration - disable_at >= window else math.nan)
+    out.update(uncontrolled_amplitude=u, controlled_amplitude=c,
+               reduction_db=20.0 * math.log10(u / c) if u > 0 and c > 0 else math.nan,
+               recovered_amplitude=r,
+               controlled_window_s=[stop - window, stop],
+               uncontrolled_window_s=[enable_at - window, enable_at])
+    return out
+
+
+def plot_run(series: dict, path, title: str = '', marks=()) -> None:
+    """Thesis-style figure (cf. Fig. 5.2/5.12): plate strain and controller response.
+
+    ``series`` maps topic -> (t, values); uses ``sensor/strain`` (microstrain)
+    and ``controller/state`` (V), plus ``actuator/voltage`` if present.
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib.figure import Figure
+    names = [('sensor/strain', 'plate response (microstrain)'),
+             ('controller/state', 'controller response v (V)'),
+             ('actuator/voltage', 'PZT voltage (V)')]
+    present = [(k, label) for k, label in names if _find(series, k) is not None]
+    fig = Figure(figsize=(9, 2.6 * len(present) + 0.6), dpi=110)
+    axes = fig.subplots(len(present), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (key, label) in zip(axes, present):
+        t, v = _find(series, key)
+        ax.plot(t, v, lw=0.4, color='k')
+        ax.set_ylabel(label)
+        ax.grid(True, lw=0.3)
+        for m in marks:
+            ax.axvline(m, color='tab:red', lw=0.8, ls='--')
+    axes[-1].set_xlabel('time (s)')
+    if title:
+        axes[0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(str(path))
+
+
+def _find(series, key):
+    for name, value in series.items():
+        if name == key or name.endswith('/' + key):
+            return value
+    return None

@@ -1,0 +1,129 @@
+# Copyright 2026 The plate_saturation authors
+# Licensed under the Apache License, Version 2.0.
+"""The five real nodes composed in one process: lockstep, counts, enable window.
+
+The graph must reproduce, sample for sample, the same core objects chained
+without ROS (plate_saturation.core.chain): that proves the lockstep -- no
+sample lost, duplicated or applied out of order.
+"""
+
+from pathlib import Path
+
+import numpy as np
+from numpy.testing import assert_allclose
+from plate_saturation.core.actuator import ActuatorSettings
+from plate_saturation.core.chain import ClosedLoop, Schedule
+from plate_saturation.core.controller import ControllerGains
+from plate_saturation.core.modal import ExcitationSettings
+from plate_saturation.core.plate_modes import solve_plate_modes
+from plate_saturation.core.sensor import SensorSettings
+from plate_saturation.core.structures import plate_modal_model, THESIS_MODE1_PATCH
+from plate_saturation.graph import create_nodes, LOOP_TOPICS
+from plate_saturation.nodes.common import decode_float64, sample_qos
+import pytest
+import rclpy
+from rclpy.experimental import EventsExecutor
+from std_msgs.msg import Float64
+import yaml
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'mode1.yaml'
+FS = 2000.0
+
+
+def _params_file(tmp_path, duration, enable_at, disable_at):
+    data = yaml.safe_load(CONFIG.read_text())
+    data['plant']['ros__parameters'].update(duration=duration, sensor_noise=0.0,
+                                            startup_delay=0.0, autostart=False)
+    data['saturation_controller']['ros__parameters'].update(enable_at=enable_at,
+                                                            disable_at=disable_at)
+    path = tmp_path / 'params.yaml'
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def run_graph(tmp_path, duration=3.0, enable_at=1.0, disable_at=2.0):
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    nodes = {}
+    try:
+        nodes = create_nodes(context, _params_file(tmp_path, duration, enable_at, disable_at))
+        monitor = rclpy.create_node('test_monitor', context=context)
+        seen = {t: [] for t in LOOP_TOPICS}
+        order = []
+        for topic in LOOP_TOPICS:
+            def cb(raw, topic=topic):
+                seen[topic].append(decode_float64(raw))
+                order.append(topic)
+            monitor.create_subscription(Float64, topic, cb, sample_qos(), raw=True)
+        executor = EventsExecutor(context=context)
+        for node in list(nodes.values()) + [monitor]:
+            executor.add_node(node)
+        plant = nodes['plant']
+        for _ in range(100):
+            executor.spin_until_future_complete(plant.done_future, timeout_sec=0.05)
+            pubs = [plant.gage_pub.pub, nodes['actuator_driver'].output_pub.pub]
+            if all(p.get_subscription_count() >= 2 for p in pubs):
+                break
+        plant.start()
+        for _ in range(600):
+            executor.spin_until_future_complete(plant.done_future, timeout_sec=0.1)
+            if plant.done:
+                break
+        executor.spin_until_future_complete(rclpy.task.Future(), timeout_sec=0.3)
+        counts = {n: {k: v.count for k, v in vars(node).items()
+                      if hasattr(v, 'count') and hasattr(v, 'pub')}
+                  for n, node in nodes.items()}
+        timeouts = plant.timeouts
+        monitor.destroy_node()
+    finally:
+        for node in nodes.values():
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return {k: np.array(v) for k, v in seen.items()}, order, counts, timeouts
+
+
+@pytest.fixture(scope='module')
+def graph_run(tmp_path_factory):
+    return run_graph(tmp_path_factory.mktemp('graph'))
+
+
+def test_every_sample_published_and_seen(graph_run):
+    seen, order, counts, timeouts = graph_run
+    steps = int(3.0 * FS)
+    assert timeouts == 0
+    for topic in LOOP_TOPICS:
+        assert len(seen[topic]) == steps, topic
+    assert counts['plant']['gage_pub'] == steps
+    assert counts['actuator_driver']['output_pub'] == steps
+
+
+def test_lockstep_order(graph_run):
+    _, order, _, _ = graph_run
+    # between two gage samples exactly one actuator sample arrives
+    gage = [i for i, t in enumerate(order) if t == 'plant/gage_voltage']
+    act = np.array([i for i, t in enumerate(order) if t == 'actuator/voltage'])
+    between = np.histogram(act, bins=gage + [len(order)])[0]
+    assert np.all(between == 1)
+
+
+def test_controller_output_only_while_enabled(graph_run):
+    seen = graph_run[0]
+    t = np.arange(len(seen['controller/command'])) / FS
+    cmd = seen['controller/command']
+    on = (t >= 1.0) & (t < 2.0)
+    assert np.all(cmd[~on] == 0.0)
+    assert np.count_nonzero(cmd[on]) > 0.99 * on.sum()
+    assert_allclose(seen['actuator/voltage'], 20.0 * np.clip(cmd, -10, 10), rtol=1e-12)
+
+
+def test_graph_equals_the_chain_without_ros(graph_run):
+    seen = graph_run[0]
+    shapes = solve_plate_modes(count=6)
+    model = plate_modal_model(shapes, [17.9], [0.005], [THESIS_MODE1_PATCH])
+    loop = ClosedLoop(model, ExcitationSettings(11.95, 17.9), SensorSettings(),
+                      ControllerGains(), ActuatorSettings(),
+                      schedule=Schedule(enable_at=1.0, disable_at=2.0), sensor_noise=0.0)
+    ref = loop.run(int(3.0 * FS))
+    assert_allclose(seen['sensor/strain'], ref['strain'], rtol=1e-9, atol=1e-9)
+    assert_allclose(seen['controller/command'], ref['command'], rtol=1e-9, atol=1e-12)
+    assert_allclose(seen['plant/gage_voltage'], ref['gage_voltage'], rtol=1e-9, atol=1e-12)

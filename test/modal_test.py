@@ -1,0 +1,80 @@
+# Copyright 2026 The plate_saturation authors
+# Licensed under the Apache License, Version 2.0.
+"""ModalPlant: exact sampled integration of eq. 2.35, no ROS."""
+
+import math
+
+import numpy as np
+from numpy.testing import assert_allclose
+from plate_saturation.core.materials import MILLI_G
+from plate_saturation.core.modal import ExcitationSettings, ModalModel, ModalPlant
+from plate_saturation.core.theory import linear_amplitude
+import pytest
+from scipy.integrate import solve_ivp
+
+MODEL = ModalModel((17.9, 37.9), (0.005, 0.01), (0.23, 0.02), ((-1.6e-3,), (4e-4,)),
+                   (-2.4e5, 3e4), ('1st bending', '1st torsion'))
+
+
+def _peak(x):
+    return 0.5 * (x.max() - x.min())
+
+
+def test_steady_start_is_the_analytic_forced_response():
+    exc = ExcitationSettings(11.95, 17.9)
+    plant = ModalPlant(MODEL.truncated(1), exc, 2000.0, start_steady=True)
+    q = []
+    for _ in range(4000):
+        q.append(plant.modal_coordinates()[0])
+        plant.step((0.0,))
+    w = 2 * math.pi * 17.9
+    expected = linear_amplitude(0.23 * 11.95 * MILLI_G, w, 0.005, w)
+    assert _peak(np.array(q)) == pytest.approx(expected, rel=5e-4)
+
+
+def test_matches_a_tight_ode_solution_with_held_input():
+    fs = 500.0
+    exc = ExcitationSettings(8.0, 20.0)
+    plant = ModalPlant(MODEL, exc, fs, start_steady=False)
+    volts = [10.0 * math.sin(0.37 * k) for k in range(300)]
+    xs = []
+    for v in volts:
+        plant.step((v,))
+        xs.append(plant.x[:4].copy())
+    a_mg = exc.amplitude_mg * MILLI_G
+    om = 2 * math.pi * exc.frequency_hz
+
+    def rhs(t, y, v):
+        out = np.empty(4)
+        for i in range(2):
+            w = 2 * math.pi * MODEL.frequencies_hz[i]
+            z = MODEL.damping_ratios[i]
+            out[2 * i] = y[2 * i + 1]
+            out[2 * i + 1] = (-w * w * y[2 * i] - 2 * z * w * y[2 * i + 1]
+                              - MODEL.participation[i] * a_mg * math.cos(om * t)
+                              + MODEL.actuation[i][0] * v)
+        return out
+    y = np.zeros(4)
+    ref = []
+    for k, v in enumerate(volts):
+        sol = solve_ivp(rhs, (k / fs, (k + 1) / fs), y, args=(v,), rtol=1e-11, atol=1e-14,
+                        method='DOP853')
+        y = sol.y[:, -1]
+        ref.append(y.copy())
+    assert_allclose(np.array(xs), np.array(ref), rtol=1e-6, atol=1e-12)
+
+
+def test_excitation_change_keeps_phase_continuous():
+    plant = ModalPlant(MODEL, ExcitationSettings(10.0, 17.9), 2000.0)
+    for _ in range(777):
+        plant.step((0.0,))
+    before = plant.base_acceleration_mg()
+    plant.set_excitation(ExcitationSettings(10.0, 18.5))
+    assert plant.base_acceleration_mg() == pytest.approx(before)
+
+
+def test_validation():
+    with pytest.raises(ValueError, match='damping'):
+        ModalModel((17.9,), (1.5,), (0.2,), ((1e-3,),), (1.0,)).validate()
+    with pytest.raises(ValueError, match='one entry per mode'):
+        ModalModel((17.9, 30.0), (0.01,), (0.2,), ((1e-3,),), (1.0,)).validate()
