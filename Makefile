@@ -15,11 +15,21 @@ export MPLBACKEND := Agg
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt setup.py package.xml
+SOURCES := $(shell find plate_saturation config launch scripts -type f -not -name '*.pyc' 2>/dev/null)
+
+DEPS := $(VENV)/.deps
+
+$(DEPS): requirements.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
 	$(PY) -m pip install -r requirements.txt
-	$(PY) -m pip install --no-deps -e .
+	touch $(DEPS)
+
+# A regular (not editable) install, so data_files land in the venv prefix:
+# lib/plate_saturation/<exe> for ros2 run, share/plate_saturation/{config,launch}
+# and the ament index marker. Reinstalled whenever a source file changes.
+$(STAMP): $(DEPS) setup.py setup.cfg package.xml $(SOURCES)
+	$(PY) -m pip install --no-deps --force-reinstall .
 	touch $(STAMP)
 
 demo: setup

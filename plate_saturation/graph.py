@@ -63,18 +63,30 @@ def node_args(params_file=None, overrides=(), namespace=None, remaps=()):
     return args
 
 
-def create_nodes(context, params_file, overrides=None, exes=tuple(EXECUTABLES)):
+def create_nodes(context, params_file, overrides=None, exes=tuple(EXECUTABLES),
+                 intra_process=True, bus=None):
     """Instantiate the nodes in ``context``; return {exe: node}.
 
-    ``overrides`` maps exe -> [(param, yaml_value_string), ...].
+    ``overrides`` maps exe -> [(param, value), ...] (parameter overrides,
+    which take precedence over the params file). With ``intra_process`` the
+    nodes share an :class:`~plate_saturation.nodes.common.IntraProcessBus`
+    (pass ``bus`` to supply your own, e.g. with a recording tap); without it
+    every hop goes through DDS.
     """
+    from rclpy.parameter import Parameter
+    from .nodes.common import IntraProcessBus
     overrides = overrides or {}
+    if intra_process and bus is None:
+        bus = IntraProcessBus()
     nodes = {}
     try:
         for exe in exes:
             cls = node_class(exe)
             nodes[exe] = cls(context=context, use_global_arguments=False,
-                             cli_args=node_args(params_file, overrides.get(exe, ())))
+                             cli_args=node_args(params_file),
+                             parameter_overrides=[Parameter(n, value=v)
+                                                  for n, v in overrides.get(exe, ())],
+                             intra_process_bus=bus if intra_process else None)
     except Exception:
         for node in nodes.values():
             node.destroy_node()

@@ -117,12 +117,16 @@ def _node_params(data: dict, exe: str) -> dict:
 class _Recorder:
     """The recorder subprocess, driven over its --control JSON lines."""
 
-    def __init__(self, bag, storage, sample_rate, sample_topics, env):
+    def __init__(self, bag, storage, sample_rate, sample_topics, env, tap=()):
         cmd = [sys.executable, '-m', 'plate_saturation.recording', '-o', str(bag),
                '-s', storage, '--control', '--sample-rate', str(sample_rate),
-               '--sample-topics', *sample_topics]
+               '--sample-topics', *sample_topics, '--start-time', '0.0']
+        if tap:
+            cmd += ['--tap', *tap]
+        self.tap_topics = list(tap)
+        # unbuffered: select() on stdout must see every event line
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     text=True, env=env, start_new_session=True)
+                                     env=env, start_new_session=True, bufsize=0)
         self.subscribed = set()
         self.closed = None
 
@@ -145,10 +149,12 @@ class _Recorder:
 
     def finish(self, expect, timeout=60.0):
         """Ask for the expected counts, wait for the bag to close."""
+        from .recording import write_frame
         try:
-            self.proc.stdin.write(json.dumps({'expect': expect, 'timeout': timeout}) + '\n')
+            write_frame(self.proc.stdin, b'J',
+                        json.dumps({'expect': expect, 'timeout': timeout}).encode())
             self.proc.stdin.flush()
-        except BrokenPipeError:
+        except (BrokenPipeError, ValueError):
             pass
         end = time.monotonic() + timeout + 10.0
         while self.closed is None and time.monotonic() < end and self.proc.poll() is None:
@@ -176,7 +182,8 @@ class _Recorder:
 
 
 def run_experiment(experiment='mode1', out=None, duration=None, sets=(), processes=False,
-                   storage='mcap', realtime=False, plot=True, log=print) -> dict:
+                   storage='mcap', realtime=False, plot=True, log=print,
+                   intra_process=True) -> dict:
     """Run an experiment end to end; return the summary (also in out/summary.json)."""
     isolate_environment()
     config = find_config(experiment)
@@ -208,13 +215,25 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     log(f'experiment {name}: {config} -> {out} (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, '
         f'{"processes" if processes else "composed"})')
     sample_topics = ['/' + t for t in LOOP_TOPICS]
-    recorder = _Recorder(out / 'bag', storage, fs, sample_topics, env)
-    expected_topics = set(sample_topics) | {'/clock', '/parameter_events'}
-    runner = (_ProcessesRunner if processes else _ComposedRunner)(params_file, env, log)
+    expected_topics = set(sample_topics) | {'/clock', '/parameter_events',
+                                            '/estimator/frequency'}
+    tapped = () if processes or not intra_process else sorted(
+        set(sample_topics) | {'/estimator/frequency'})
+    if processes:
+        runner = _ProcessesRunner(params_file, env, log)
+    else:
+        runner = _ComposedRunner(params_file, env, log, intra_process=intra_process)
     interrupted = False
     wall0 = time.monotonic()
+    recorder = None
     try:
+        # nodes first, recorder second: every parameter event the bag holds is one
+        # made while the graph was being recorded, so two runs give the same bag
         runner.start()
+        runner.wait_nodes(time.monotonic() + 60.0)
+        recorder = _Recorder(out / 'bag', storage, fs, sample_topics, env, tap=tapped)
+        if tapped:
+            runner.attach_tap(recorder)
         deadline = time.monotonic() + 60.0
         while not expected_topics <= recorder.subscribed:
             recorder.poll_events(0.1)
@@ -244,16 +263,24 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
         interrupted = True
         wall_run = time.monotonic() - wall0
         log('interrupted: closing the bag')
-    finally:
-        params = runner.parameters()
-        published = runner.published()
+        if recorder is None:
+            runner.stop()
+            raise
+    except BaseException:
         runner.stop()
+        if recorder is not None:
+            recorder.stop()
+        raise
+    params = runner.parameters()
+    published = runner.published()
+    runner.stop()
+    log(f'loop finished after {wall_run:.1f} s wall; closing the bag')
     if not published and not interrupted:
         # separate processes: every loop topic carries one message per sample
         steps = int(round(run_duration * fs))
         published = {t: steps for t in sample_topics}
-    expect = {t: n for t, n in published.items() if t in sample_topics}
-    closed = recorder.finish(expect if not interrupted else {}, timeout=120.0)
+    expect = dict(published)
+    closed = recorder.finish(expect, timeout=10.0 if interrupted else 120.0)
     summary = summarize(out, name, data, params, closed, published, fs, run_duration,
                         wall_run, interrupted, ctrl_params)
     (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=_json_default))
@@ -328,21 +355,32 @@ def _plot(out, name, summary, ctrl_params):
 
 
 class _ComposedRunner:
-    """The five nodes in this process on one EventsExecutor."""
+    """The five nodes in this process on one EventsExecutor.
 
-    def __init__(self, params_file, env, log):
+    With a ``tap_recorder`` the nodes share an intra-process bus and the
+    loop topics are recorded through its tap (no DDS copy per sample);
+    without, every hop and the recording go through DDS.
+    """
+
+    def __init__(self, params_file, env, log, intra_process=True):
         self.params_file = params_file
         self.log = log
         self.nodes = {}
+        self.intra_process = intra_process
+        self.bus = None
+        self.tap = None
 
     def start(self):
         import rclpy
         from rclpy.experimental import EventsExecutor
         from .graph import create_nodes
+        from .nodes.common import IntraProcessBus
         self.context = rclpy.Context()
         rclpy.init(context=self.context,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.nodes = create_nodes(self.context, self.params_file)
+        self.bus = IntraProcessBus() if self.intra_process else None
+        self.nodes = create_nodes(self.context, self.params_file,
+                                  intra_process=self.bus is not None, bus=self.bus)
         self.executor = EventsExecutor(context=self.context)
         for node in self.nodes.values():
             self.executor.add_node(node)
@@ -353,6 +391,14 @@ class _ComposedRunner:
     def spin(self, seconds):
         self.executor.spin_until_future_complete(self.plant.done_future, timeout_sec=seconds)
 
+    def wait_nodes(self, deadline):
+        pass
+
+    def attach_tap(self, recorder):
+        from .recording import SampleTap
+        self.tap = SampleTap(recorder.proc.stdin, recorder.tap_topics)
+        self.bus.taps.append(self.tap)
+
     def _publishers(self):
         from .nodes.common import SamplePublisher
         for node in self.nodes.values():
@@ -361,6 +407,8 @@ class _ComposedRunner:
                     yield value
 
     def wait_matched(self, deadline):
+        if self.tap is not None:
+            return          # bus links exist from construction; the tap records
         # each loop publisher: its in-graph subscribers plus the recorder
         need = {}
         for pub in self._publishers():
@@ -398,6 +446,11 @@ class _ComposedRunner:
 
     def stop(self):
         import rclpy
+        if self.tap is not None:
+            try:
+                self.tap.flush()
+            except (BrokenPipeError, ValueError):
+                pass
         for node in self.nodes.values():
             self.executor.remove_node(node)
             node.destroy_node()
@@ -436,6 +489,20 @@ class _ProcessesRunner:
         self.monitor.create_subscription(
             Clock, '/clock', self._on_clock,
             QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+
+    def wait_nodes(self, deadline):
+        want = {'/' + exe for exe in EXECUTABLES}
+        while True:
+            names = {ns.rstrip('/') + '/' + n
+                     for n, ns in self.monitor.get_node_names_and_namespaces()}
+            if want <= names:
+                return
+            if time.monotonic() > deadline:
+                raise RuntimeError('nodes did not start: ' + ', '.join(sorted(want - names)))
+            self.spin(0.1)
+
+    def attach_tap(self, recorder):
+        raise RuntimeError('separate processes are recorded over DDS')
 
     def _on_clock(self, msg):
         self._sim = msg.clock.sec + msg.clock.nanosec * 1e-9

@@ -41,12 +41,13 @@ def _params_file(tmp_path, duration, enable_at, disable_at):
     return path
 
 
-def run_graph(tmp_path, duration=3.0, enable_at=1.0, disable_at=2.0):
+def run_graph(tmp_path, duration=3.0, enable_at=1.0, disable_at=2.0, intra_process=True):
     context = rclpy.Context()
     rclpy.init(context=context)
     nodes = {}
     try:
-        nodes = create_nodes(context, _params_file(tmp_path, duration, enable_at, disable_at))
+        nodes = create_nodes(context, _params_file(tmp_path, duration, enable_at, disable_at),
+                             intra_process=intra_process)
         monitor = rclpy.create_node('test_monitor', context=context)
         seen = {t: [] for t in LOOP_TOPICS}
         order = []
@@ -61,8 +62,9 @@ def run_graph(tmp_path, duration=3.0, enable_at=1.0, disable_at=2.0):
         plant = nodes['plant']
         for _ in range(100):
             executor.spin_until_future_complete(plant.done_future, timeout_sec=0.05)
-            pubs = [plant.gage_pub.pub, nodes['actuator_driver'].output_pub.pub]
-            if all(p.get_subscription_count() >= 2 for p in pubs):
+            pubs = [p.pub for n in nodes.values() for p in vars(n).values()
+                    if hasattr(p, 'pub') and hasattr(p, 'count')]
+            if all(p.get_subscription_count() >= 1 for p in pubs):
                 break
         plant.start()
         for _ in range(600):
@@ -82,9 +84,10 @@ def run_graph(tmp_path, duration=3.0, enable_at=1.0, disable_at=2.0):
     return {k: np.array(v) for k, v in seen.items()}, order, counts, timeouts
 
 
-@pytest.fixture(scope='module')
-def graph_run(tmp_path_factory):
-    return run_graph(tmp_path_factory.mktemp('graph'))
+@pytest.fixture(scope='module', params=['intra_process', 'dds'])
+def graph_run(request, tmp_path_factory):
+    return run_graph(tmp_path_factory.mktemp('graph'),
+                     intra_process=request.param == 'intra_process')
 
 
 def test_every_sample_published_and_seen(graph_run):

@@ -19,9 +19,7 @@ output) and is reported; the output never exceeds gain x input limit.
 """
 
 from plate_saturation.core.actuator import ActuatorDriver, ActuatorSettings
-from plate_saturation.nodes.common import (decode_float64, ParamSpec, SamplePublisher,
-                                           sample_qos, SettingsNode, spin_node)
-from std_msgs.msg import Float64
+from plate_saturation.nodes.common import ParamSpec, SamplePublisher, SettingsNode, spin_node
 
 
 class ActuatorDriverNode(SettingsNode):
@@ -42,8 +40,7 @@ class ActuatorDriverNode(SettingsNode):
         super().__init__('actuator_driver', **kwargs)
         self.driver = ActuatorDriver(self.settings)
         self.output_pub = SamplePublisher(self, 'actuator/voltage')
-        self.create_subscription(Float64, 'controller/command', self.on_command, sample_qos(),
-                                 raw=True)
+        self.sample_subscription('controller/command', self.on_command)
 
     def build(self, values):
         return ActuatorSettings(kind=values['kind'], amplifier_gain=values['amplifier_gain'],
@@ -54,10 +51,10 @@ class ActuatorDriverNode(SettingsNode):
         self.settings = settings
         self.driver.set_settings(settings)
 
-    def on_command(self, raw) -> None:
+    def on_command(self, command: float) -> None:
         """Drive one sample."""
         rejected = self.driver.rejected
-        out = self.driver.step(decode_float64(raw))
+        out = self.driver.step(command)
         if self.driver.rejected != rejected:
             self.warn.warn('nan', 'non-finite command: output set to 0 '
                            f'({self.driver.rejected} so far)')

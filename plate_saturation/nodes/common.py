@@ -41,7 +41,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 __all__ = ['ParamSpec', 'SettingsNode', 'sample_qos', 'encode_float64', 'decode_float64',
-           'SamplePublisher', 'spin_node', 'RateLimitedLog']
+           'SamplePublisher', 'spin_node', 'RateLimitedLog', 'IntraProcessBus']
 
 SAMPLE_QOS_DEPTH = 1000
 
@@ -80,21 +80,88 @@ def decode_float64(raw: bytes) -> float:
     return _BE.unpack_from(raw)[0]
 
 
-class SamplePublisher:
-    """A Float64 publisher that counts what it sends."""
+class IntraProcessBus:
+    """Intra-process delivery of Float64 samples between composed nodes.
 
-    __slots__ = ('pub', 'count', 'topic')
+    rclpy has no counterpart of rclcpp's intra-process communication, so a
+    composed graph would pay a full DDS round trip (about 25 us measured
+    here) per hop. With a bus, a publisher hands each value straight to the
+    handlers of the nodes in the same process that subscribe to the same
+    fully qualified topic, in publish order (a FIFO drained by the outermost
+    publish, so a closed loop does not recurse), and publishes it on DDS as
+    well whenever a subscriber outside the process is matched -- the way
+    rclcpp combines intra-process delivery with ``ignore_local_publications``.
+    Nodes on a bus create no DDS subscription for bus-served inputs.
+
+    ``taps`` receive every (topic, value) published on the bus: that is how
+    the composed runner records the loop without a DDS copy per sample.
+    """
+
+    def __init__(self):
+        from collections import deque
+        self.handlers = {}
+        self.taps = []
+        self._queue = deque()
+        self._draining = False
+
+    def subscribe(self, topic: str, handler) -> None:
+        """Register ``handler(value)`` for a fully qualified topic."""
+        self.handlers.setdefault(topic, []).append(handler)
+
+    def deliver(self, topic: str, value: float) -> None:
+        """Queue ``value`` for every local handler of ``topic`` and run the queue."""
+        for tap in self.taps:
+            tap(topic, value)
+        handlers = self.handlers.get(topic)
+        if not handlers:
+            return
+        queue = self._queue
+        for handler in handlers:
+            queue.append((handler, value))
+        if self._draining:
+            return
+        self._draining = True
+        try:
+            while queue:
+                handler, v = queue.popleft()
+                handler(v)
+        finally:
+            self._draining = False
+            queue.clear()
+
+
+class SamplePublisher:
+    """A Float64 publisher that counts what it sends (and uses the bus if any)."""
+
+    __slots__ = ('pub', 'count', 'topic', 'bus', 'external', '_since_check')
 
     def __init__(self, node: Node, topic: str, qos: QoSProfile = None):
         from std_msgs.msg import Float64
         self.pub = node.create_publisher(Float64, topic, qos or sample_qos())
         self.topic = self.pub.topic_name
         self.count = 0
+        self.bus = getattr(node, 'bus', None)
+        self.external = True
+        self._since_check = 0
+
+    def refresh(self) -> None:
+        """Re-check whether DDS subscribers are matched (bus mode)."""
+        self.external = self.pub.get_subscription_count() > 0
+        self._since_check = 0
 
     def publish(self, value: float) -> None:
         """Publish one value."""
-        self.pub.publish(_PACK.pack(_HEADER_LE, value))
         self.count += 1
+        bus = self.bus
+        if bus is None:
+            self.pub.publish(_PACK.pack(_HEADER_LE, value))
+            return
+        self._since_check += 1
+        if self._since_check >= 64:
+            self.refresh()
+        if self.external:
+            self.pub.publish(_PACK.pack(_HEADER_LE, value))
+        bus.deliver(self.topic, value)
 
 
 class RateLimitedLog:
@@ -206,8 +273,11 @@ class SettingsNode(Node):
 
     SPECS = ()
 
-    def __init__(self, name: str, **kwargs):
+    def __init__(self, name: str, intra_process_bus=None, **kwargs):
         super().__init__(name, **kwargs)
+        self.bus = intra_process_bus
+        if intra_process_bus is not None:
+            intra_process_bus.subscribe('/clock', self._on_bus_clock)
         self.specs = {s.name: s for s in COMMON_SPECS + tuple(self.SPECS)}
         for spec in self.specs.values():
             self.declare_parameter(spec.name, spec.default, spec.descriptor())
@@ -220,6 +290,32 @@ class SettingsNode(Node):
         self.warn = RateLimitedLog(self.get_logger())
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
+
+    def _on_bus_clock(self, nanoseconds) -> None:
+        # /clock reaches the TimeSource over DDS only when the executor runs; on
+        # a bus the plant's time is handed over synchronously as well, as the
+        # TimeSource itself applies it, so sim-time stamps (parameter events,
+        # logs) are exact.
+        clock = self.get_clock()
+        if clock.ros_time_is_active:
+            from rclpy.time import Time
+            clock.set_ros_time_override(Time(nanoseconds=int(nanoseconds),
+                                             clock_type=clock.clock_type))
+
+    def sample_subscription(self, topic: str, handler) -> None:
+        """Call ``handler(value)`` for each Float64 sample on ``topic``.
+
+        On an intra-process bus the value comes straight from the publishing
+        node; otherwise from a reliable raw DDS subscription.
+        """
+        if self.bus is not None:
+            name = self.resolve_topic_name(topic)
+            self.bus.subscribe(name, handler)
+            return
+        from std_msgs.msg import Float64
+        decode = decode_float64
+        self.create_subscription(Float64, topic, lambda raw: handler(decode(raw)),
+                                 sample_qos(), raw=True)
 
     @property
     def sample_rate(self) -> float:

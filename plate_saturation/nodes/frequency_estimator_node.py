@@ -21,9 +21,7 @@ node says so (rate-limited), never a wrong value.
 """
 
 from plate_saturation.core.estimator import EstimatorSettings, FrequencyEstimator
-from plate_saturation.nodes.common import (decode_float64, ParamSpec, SamplePublisher,
-                                           sample_qos, SettingsNode, spin_node)
-from std_msgs.msg import Float64
+from plate_saturation.nodes.common import ParamSpec, SamplePublisher, SettingsNode, spin_node
 
 
 class FrequencyEstimatorNode(SettingsNode):
@@ -46,8 +44,7 @@ class FrequencyEstimatorNode(SettingsNode):
         super().__init__('frequency_estimator', **kwargs)
         self.estimator = FrequencyEstimator(self.settings)
         self.frequency_pub = SamplePublisher(self, 'estimator/frequency')
-        self.create_subscription(Float64, 'sensor/feedback', self.on_sample, sample_qos(),
-                                 raw=True)
+        self.sample_subscription('sensor/feedback', self.on_sample)
 
     def build(self, values):
         return EstimatorSettings(
@@ -60,9 +57,9 @@ class FrequencyEstimatorNode(SettingsNode):
         self.settings = settings
         self.estimator.set_settings(settings)
 
-    def on_sample(self, raw) -> None:
+    def on_sample(self, x: float) -> None:
         """Feed one sample; publish when a period completes."""
-        estimate = self.estimator.step(decode_float64(raw))
+        estimate = self.estimator.step(x)
         if estimate is not None:
             self.frequency_pub.publish(estimate)
         elif self.estimator.silent_for > 2.0 / self.settings.min_frequency:

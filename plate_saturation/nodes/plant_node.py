@@ -40,13 +40,11 @@ from plate_saturation.core.modal import ExcitationSettings, ModalPlant
 from plate_saturation.core.plate_modes import solve_plate_modes
 from plate_saturation.core.sensor import GageBridge
 from plate_saturation.core.structures import plate_modal_model, THESIS_MODE1_PATCH
-from plate_saturation.nodes.common import (decode_float64, ParamSpec, SamplePublisher,
-                                           sample_qos, SettingsNode, spin_node)
+from plate_saturation.nodes.common import ParamSpec, SamplePublisher, SettingsNode, spin_node
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
-from std_msgs.msg import Float64
 
 _P = THESIS_MODE1_PATCH
 DEFAULT_PATCHES = [_P.x1 / INCH, _P.x2 / INCH, _P.y1 / INCH, _P.y2 / INCH]
@@ -139,11 +137,9 @@ class PlantNode(SettingsNode):
         inputs = v['actuator_inputs']
         self._u = [0.0] * len(inputs)
         self._got = [False] * len(inputs)
-        self.input_subs = []
+        self.input_topics = [self.resolve_topic_name(t) for t in inputs]
         for j, topic in enumerate(inputs):
-            self.input_subs.append(self.create_subscription(
-                Float64, topic, lambda raw, j=j: self.on_input(j, raw), sample_qos(),
-                raw=True))
+            self.sample_subscription(topic, lambda value, j=j: self.on_input(j, value))
         self.awaiting = False
         self.started = False
         self.timeouts = 0
@@ -158,6 +154,12 @@ class PlantNode(SettingsNode):
         self._watchdog = self.create_timer(0.05, self._check_inputs, clock=steady)
         self._pace_timer = None
         self._configure_pacing()
+        if self.bus is not None:
+            self._resume_timer = self.create_timer(2e-4, self._resume, clock=steady)
+
+    YIELD_EVERY = 64
+    """On an intra-process bus the loop runs inside one call chain; every
+    YIELD_EVERY samples it returns to the executor for a moment."""
 
     # -- settings -----------------------------------------------------------
     def build(self, values):
@@ -228,8 +230,12 @@ class PlantNode(SettingsNode):
     def _try_start(self):
         if self.started or not self.values['autostart']:
             return
-        connected = (self.gage_pub.pub.get_subscription_count() >= 1
-                     and all(s.get_publisher_count() >= 1 for s in self.input_subs))
+        if self.bus is not None:
+            connected = (bool(self.bus.handlers.get(self.gage_pub.topic))
+                         and all(self.count_publishers(t) >= 1 for t in self.input_topics))
+        else:
+            connected = (self.gage_pub.pub.get_subscription_count() >= 1
+                         and all(self.count_publishers(t) >= 1 for t in self.input_topics))
         if not connected:
             self._connected_wall = None
             return
@@ -275,18 +281,21 @@ class PlantNode(SettingsNode):
             msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
             self.clock_pub.publish(msg)
             self.clock_count += 1
-        self.base_pub.publish(plant.base_acceleration_mg())
-        self.gage_pub.publish(self.bridge.to_volts(plant.strain()) + self._sensor_noise())
+            if self.bus is not None:
+                self.bus.deliver('/clock', ns)
+        # armed before publishing: on an intra-process bus the whole loop answers
+        # from inside gage_pub.publish()
         self.awaiting = True
         self._sent_wall = time.monotonic()
+        self.base_pub.publish(plant.base_acceleration_mg())
+        self.gage_pub.publish(self.bridge.to_volts(plant.strain()) + self._sensor_noise())
 
-    def on_input(self, j, raw):
+    def on_input(self, j, value):
         """An actuator sample: hold it; step when every input has answered."""
-        value = decode_float64(raw)
         if math.isfinite(value):
             self._u[j] = value
         else:
-            self.warn.warn('nan', f'non-finite value on {self.input_subs[j].topic_name}; '
+            self.warn.warn('nan', f'non-finite value on {self.input_topics[j]}; '
                            'holding the last one')
         if not self.awaiting:
             return
@@ -298,7 +307,7 @@ class PlantNode(SettingsNode):
         if not self.awaiting:
             return
         if time.monotonic() - self._sent_wall > self.values['input_timeout']:
-            missing = [s.topic_name for s, g in zip(self.input_subs, self._got) if not g]
+            missing = [t for t, g in zip(self.input_topics, self._got) if not g]
             self.timeouts += 1
             self.warn.warn('timeout', f'no sample on {", ".join(missing)} within '
                            f'{self.values["input_timeout"]} s: holding the last input '
@@ -317,10 +326,18 @@ class PlantNode(SettingsNode):
                 self.get_logger().info(f'run complete at t = {plant.t:.3f} s')
                 self.done_future.set_result(True)
             return
-        if self._pace_timer is None:
+        if self._pace_timer is None and not (self.bus is not None
+                                             and plant.k % self.YIELD_EVERY == 0):
             self._publish_sample()
         else:
+            # paced, or on an intra-process bus: hand control back to the executor
+            # (parameter services, timers, /clock) before the next sample
             self._due_publish = True
+
+    def _resume(self):
+        if self._due_publish and self._pace_timer is None:
+            self._due_publish = False
+            self._publish_sample()
 
     def _pace(self):
         if not self._due_publish:

@@ -29,10 +29,8 @@ into the bag. Each switch-on restarts the controller from
 import math
 
 from plate_saturation.core.controller import ControllerGains, SaturationController
-from plate_saturation.nodes.common import (decode_float64, ParamSpec, SamplePublisher,
-                                           sample_qos, SettingsNode, spin_node)
+from plate_saturation.nodes.common import ParamSpec, SamplePublisher, SettingsNode, spin_node
 from rclpy.parameter import Parameter
-from std_msgs.msg import Float64
 
 
 class SaturationControllerNode(SettingsNode):
@@ -73,10 +71,8 @@ class SaturationControllerNode(SettingsNode):
         self._pending = []
         self.state_pub = SamplePublisher(self, 'controller/state')
         self.command_pub = SamplePublisher(self, 'controller/command')
-        self.create_subscription(Float64, 'sensor/feedback', self.on_feedback, sample_qos(),
-                                 raw=True)
-        self.create_subscription(Float64, 'estimator/frequency', self.on_frequency,
-                                 sample_qos(), raw=True)
+        self.sample_subscription('sensor/feedback', self.on_feedback)
+        self.sample_subscription('estimator/frequency', self.on_frequency)
         if self.values['enabled']:
             self.controller.reset(self.values['initial_displacement'],
                                   self.values['initial_velocity'])
@@ -124,9 +120,8 @@ class SaturationControllerNode(SettingsNode):
         if want is not None and want != values['enabled']:
             self.set_parameters([Parameter('enabled', Parameter.Type.BOOL, want)])
 
-    def on_frequency(self, raw) -> None:
+    def on_frequency(self, f: float) -> None:
         """Adaptive tuning: lambda follows half the measured frequency."""
-        f = decode_float64(raw)
         if not (math.isfinite(f) and f > 0.0):
             return
         self.measured = f
@@ -139,9 +134,8 @@ class SaturationControllerNode(SettingsNode):
             self.settings = gains
             self.controller.set_gains(gains)
 
-    def on_feedback(self, raw) -> None:
+    def on_feedback(self, w: float) -> None:
         """One sample: switch if due, command from the state, advance."""
-        w = decode_float64(raw)
         dt = self.controller.dt
         self._switch(self._sample_time(), dt)
         if not math.isfinite(w):

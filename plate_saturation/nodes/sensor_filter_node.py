@@ -20,9 +20,7 @@ out, one of each per input sample.
 """
 
 from plate_saturation.core.sensor import SensorFilter, SensorSettings
-from plate_saturation.nodes.common import (decode_float64, ParamSpec, SamplePublisher,
-                                           sample_qos, SettingsNode, spin_node)
-from std_msgs.msg import Float64
+from plate_saturation.nodes.common import ParamSpec, SamplePublisher, SettingsNode, spin_node
 
 
 class SensorFilterNode(SettingsNode):
@@ -51,8 +49,7 @@ class SensorFilterNode(SettingsNode):
         self.filter = SensorFilter(self.settings)
         self.strain_pub = SamplePublisher(self, 'sensor/strain')
         self.feedback_pub = SamplePublisher(self, 'sensor/feedback')
-        self.create_subscription(Float64, 'plant/gage_voltage', self.on_gage, sample_qos(),
-                                 raw=True)
+        self.sample_subscription('plant/gage_voltage', self.on_gage)
 
     def build(self, values):
         return SensorSettings(
@@ -67,10 +64,10 @@ class SensorFilterNode(SettingsNode):
         self.settings = settings
         self.filter.set_settings(settings)
 
-    def on_gage(self, raw) -> None:
+    def on_gage(self, volts: float) -> None:
         """Filter one gage sample and publish strain and feedback."""
         rejected = self.filter.rejected
-        strain, feedback = self.filter.step(decode_float64(raw))
+        strain, feedback = self.filter.step(volts)
         if self.filter.rejected != rejected:
             self.warn.warn('bad', f'bad gage sample (non-finite or beyond '
                            f'{self.settings.input_range} V): held/clipped '
