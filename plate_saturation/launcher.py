@@ -181,8 +181,12 @@ class _Recorder:
                     self.closed = event
 
 
+def _log(*args):
+    print(*args, flush=True)
+
+
 def run_experiment(experiment='mode1', out=None, duration=None, sets=(), processes=False,
-                   storage='mcap', realtime=False, plot=True, log=print,
+                   storage='mcap', realtime=False, plot=True, log=_log,
                    intra_process=True) -> dict:
     """Run an experiment end to end; return the summary (also in out/summary.json)."""
     isolate_environment()
@@ -289,6 +293,39 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     return summary
 
 
+def measure_graph(experiment='mode1', duration=10.0, processes=False, intra_process=True,
+                  sets=()) -> dict:
+    """Lockstep steps per second of the graph alone (no recorder), for benchmarks."""
+    import tempfile
+    isolate_environment()
+    overrides = parse_set(sets)
+    overrides.setdefault('plant', {}).update(duration=float(duration), autostart=False,
+                                             real_time_factor=0.0)
+    data = merged_parameters(find_config(experiment), overrides)
+    fs = float(_node_params(data, 'plant').get('sample_rate', 2000.0))
+    with tempfile.TemporaryDirectory() as tmp:
+        params_file = Path(tmp) / 'params.yaml'
+        params_file.write_text(yaml.safe_dump(data, sort_keys=False))
+        env = dict(os.environ)
+        runner = (_ProcessesRunner(params_file, env, lambda *a: None) if processes else
+                  _ComposedRunner(params_file, env, lambda *a: None,
+                                  intra_process=intra_process))
+        try:
+            runner.start()
+            deadline = time.monotonic() + 60.0
+            runner.wait_nodes(deadline)
+            runner.wait_matched(deadline, recorder=False)
+            t0 = time.monotonic()
+            runner.start_plant()
+            while not runner.done():
+                runner.spin(0.05)
+            wall = time.monotonic() - t0
+        finally:
+            runner.stop()
+    steps = int(round(duration * fs))
+    return {'steps': steps, 'wall_s': wall, 'steps_per_s': steps / wall}
+
+
 def _json_default(o):
     if isinstance(o, float) and not math.isfinite(o):
         return None
@@ -302,8 +339,8 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
     from .report import steady_amplitudes
     bag = out / 'bag'
     info = bag_info(bag)
-    series = read_float64(bag)
     topics = {t: v['count'] for t, v in info['topics'].items()}
+    series = read_float64(bag, topics=[t for t in topics if t.endswith('sensor/strain')])
     plant = _node_params(data, 'plant')
     f_ex = float(plant.get('excitation_frequency', 17.9))
     strain = next((v for k, v in series.items() if k.endswith('sensor/strain')), None)
@@ -345,7 +382,10 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
 def _plot(out, name, summary, ctrl_params):
     from .bagtools import read_float64
     from .report import plot_run
-    series = read_float64(out / 'bag', topics=None)
+    from .bagtools import bag_info
+    wanted = [t for t in bag_info(out / 'bag')['topics']
+              if t.endswith(('sensor/strain', 'controller/state', 'actuator/voltage'))]
+    series = read_float64(out / 'bag', topics=wanted)
     marks = [m for m in (float(ctrl_params.get('enable_at', -1)),
                          float(ctrl_params.get('disable_at', -1))) if m >= 0]
     r = summary.get('reduction_db')
@@ -406,15 +446,15 @@ class _ComposedRunner:
                 if isinstance(value, SamplePublisher):
                     yield value
 
-    def wait_matched(self, deadline):
-        if self.tap is not None:
+    def wait_matched(self, deadline, recorder=True):
+        if self.bus is not None:
             return          # bus links exist from construction; the tap records
         # each loop publisher: its in-graph subscribers plus the recorder
         need = {}
         for pub in self._publishers():
             local = sum(1 for node in self.nodes.values()
                         for sub in node.subscriptions if sub.topic_name == pub.topic)
-            need[pub.topic] = local + 1
+            need[pub.topic] = local + (1 if recorder else 0)
         while True:
             missing = [p.topic for p in self._publishers()
                        if p.pub.get_subscription_count() < need[p.topic]]
@@ -514,10 +554,12 @@ class _ProcessesRunner:
             if code not in (None, 0) and exe != 'plant':
                 raise RuntimeError(f'node {exe} exited with status {code}')
 
-    def wait_matched(self, deadline):
+    def wait_matched(self, deadline, recorder=True):
         need = {'/plant/gage_voltage': 2, '/plant/base_acceleration': 1,
                 '/sensor/strain': 1, '/sensor/feedback': 3, '/controller/state': 1,
                 '/controller/command': 2, '/actuator/voltage': 2}
+        if not recorder:
+            need = {t: n - 1 for t, n in need.items() if n > 1}
         while True:
             missing = [t for t, n in need.items() if self.monitor.count_subscribers(t) < n]
             if not missing:
