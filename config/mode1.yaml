@@ -11,7 +11,8 @@
 
 plant:
   ros__parameters:
-    use_sim_time: false          # the plant owns simulated time and publishes /clock
+    # the plant owns simulated time: it publishes /clock and, with use_sim_time
+    # (from /** above), stamps its own parameter events and logs with it too
     structure: plate
     modes: 1
     mode_frequencies: [17.9]     # measured first-mode frequency (sec. 5.1)

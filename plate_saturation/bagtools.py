@@ -41,6 +41,8 @@ def read_float64(path, topics=None) -> dict:
         conns = [c for c in reader.connections if c.msgtype == 'std_msgs/msg/Float64'
                  and (topics is None or c.topic in topics)]
         data = {c.topic: ([], []) for c in conns}
+        if not conns:
+            return {}
         for conn, stamp, raw in reader.messages(connections=conns):
             ts, vs = data[conn.topic]
             ts.append(stamp)
@@ -57,6 +59,8 @@ def read_parameter_events(path) -> list:
     events = []
     with Reader(Path(path)) as reader:
         conns = [c for c in reader.connections if c.topic == '/parameter_events']
+        if not conns:
+            return events
         for conn, stamp, raw in reader.messages(connections=conns):
             msg = store.deserialize_cdr(raw, conn.msgtype)
             values = {}
@@ -74,8 +78,13 @@ def _parameter_value(v):
             9: list(v.string_array_value)}.get(kind)
 
 
-def bag_info(path) -> dict:
-    """Topics, types, counts, duration and storage of a bag."""
+def bag_info(path, parameters=False) -> dict:
+    """Topics, types, counts, duration and storage of a bag.
+
+    With ``parameters``, also the parameter changes recorded on
+    ``/parameter_events`` and, when the bag sits in a run directory, the
+    parameters in effect at the start (``params.yaml`` beside it).
+    """
     from rosbags.rosbag2 import Reader
     with Reader(Path(path)) as reader:
         topics = {c.topic: {'type': c.msgtype, 'count': c.msgcount}
@@ -88,10 +97,18 @@ def bag_info(path) -> dict:
                                           'depth': qos[0].depth,
                                           'durability': qos[0].durability.name}
         meta = _metadata(path)
-        return {'path': str(path), 'storage': meta.get('storage_identifier'),
+        info = {'path': str(path), 'storage': meta.get('storage_identifier'),
                 'version': meta.get('version'),
                 'duration_s': reader.duration * 1e-9, 'start_s': reader.start_time * 1e-9,
                 'message_count': reader.message_count, 'topics': topics}
+    if parameters:
+        import yaml
+        info['parameter_changes'] = [
+            e for e in read_parameter_events(path) if e['values']]
+        params = Path(path).parent / 'params.yaml'
+        if params.is_file():
+            info['parameters_at_start'] = yaml.safe_load(params.read_text())
+    return info
 
 
 def _metadata(path) -> dict:

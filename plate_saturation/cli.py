@@ -60,8 +60,11 @@ def _cmd_bag(args) -> int:
     if args.bag_cmd == 'record':
         from .recording import record_main
         return record_main(args.rest)
+    if args.bag_cmd == 'play':
+        from .playback import play_main
+        return play_main(args.rest)
     if args.bag_cmd == 'info':
-        info = bagtools.bag_info(args.path)
+        info = bagtools.bag_info(args.path, parameters=True)
         if args.json:
             print(json.dumps(info, indent=2))
             return 0
@@ -74,6 +77,18 @@ def _cmd_bag(args) -> int:
             print(f'  {topic:<{width}}  {t["count"]:>9}  {t["type"]}  '
                   f'{qos.get("reliability", "")} {qos.get("history", "")}'
                   f'({qos.get("depth", "")})')
+        start = info.get('parameters_at_start')
+        if start:
+            print('parameters at start (params.yaml):')
+            for node, entry in start.items():
+                values = (entry or {}).get('ros__parameters', {})
+                text = ', '.join(f'{k}={v}' for k, v in values.items())
+                print(f'  {node}: {text}')
+        changes = info.get('parameter_changes', [])
+        print(f'parameter changes: {len(changes)}')
+        for e in changes:
+            text = ', '.join(f'{k}={v}' for k, v in e['values'].items())
+            print(f'  t = {e["t"]:9.4f} s  {e["node"]}: {text}')
         return 0
     if args.bag_cmd == 'export':
         for path in bagtools.export_csv(args.path, args.csv):
@@ -81,10 +96,25 @@ def _cmd_bag(args) -> int:
         return 0
     if args.bag_cmd == 'plot':
         from .report import plot_run
-        plot_run(bagtools.read_float64(args.path), args.out, title=str(args.path))
+        marks = []
+        for e in bagtools.read_parameter_events(args.path):
+            if 'enabled' in e['values'] and e['node'].endswith('saturation_controller'):
+                marks.append(e['t'])
+        plot_run(bagtools.read_float64(args.path), args.out, title=str(args.path),
+                 marks=marks[:2])
         print(args.out)
         return 0
     return 2
+
+
+def _cmd_param(args) -> int:
+    from . import paramcli
+    return paramcli.run(args)
+
+
+def _cmd_placement(args) -> int:
+    from . import placement_report
+    return placement_report.run(args)
 
 
 def _cmd_modes(args) -> int:
@@ -122,6 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
     b = bag.add_parser('record', help='record topics (plate-saturation bag record -h)',
                        add_help=False)
     b.add_argument('rest', nargs=argparse.REMAINDER)
+    b = bag.add_parser('play', help='republish a bag with /clock (bag play -h)',
+                       add_help=False)
+    b.add_argument('rest', nargs=argparse.REMAINDER)
     b = bag.add_parser('info', help='topics, types, counts, duration')
     b.add_argument('path')
     b.add_argument('--json', action='store_true')
@@ -133,10 +166,21 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument('--out', required=True, help='PNG file')
     p.set_defaults(func=_cmd_bag)
 
+    p = sub.add_parser('param', help='list/get/set/dump/load parameters of running nodes')
+    from . import paramcli
+    paramcli.add_arguments(p)
+    p.set_defaults(func=_cmd_param)
+
     p = sub.add_parser('modes', help='plate natural frequencies and mode shapes (sec. 3.1)')
     from . import modes_report
     modes_report.add_arguments(p)
     p.set_defaults(func=_cmd_modes)
+
+    p = sub.add_parser('placement', help='actuator placement: gain maps, controllability, '
+                       'optimiser (ch. 4)')
+    from . import placement_report
+    placement_report.add_arguments(p)
+    p.set_defaults(func=_cmd_placement)
     return parser
 
 

@@ -344,7 +344,9 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
     plant = _node_params(data, 'plant')
     f_ex = float(plant.get('excitation_frequency', 17.9))
     strain = next((v for k, v in series.items() if k.endswith('sensor/strain')), None)
-    sim_duration = info['duration_s'] + 1.0 / fs
+    steps = max((topics.get(t, 0) for t in topics if t.endswith('plant/gage_voltage')),
+                default=0)
+    sim_duration = steps / fs
     amps = {}
     if strain is not None:
         amps = steady_amplitudes(strain[0], strain[1], f_ex,

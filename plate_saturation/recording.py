@@ -234,9 +234,13 @@ class BagRecorder(Node):
         now = self._tap_now if tapped else self._dds_now
         if name == '/parameter_events':
             def on_event(raw):
-                # a ParameterEvent carries the node's (simulated) time first
+                # a ParameterEvent carries the node's (simulated) time first; a node
+                # on wall-clock time is stamped with the sample clock instead
                 sec, nsec = _CLOCK.unpack_from(raw)
-                write(conn, sec * 1_000_000_000 + nsec, raw)
+                stamp = sec * 1_000_000_000 + nsec
+                if self.sample_rate and abs(stamp - now[0]) > 10_000_000_000:
+                    stamp = now[0]
+                write(conn, stamp, raw)
                 counts[name] += 1
             return on_event
         if name == '/clock':

@@ -64,7 +64,7 @@ def steady_amplitudes(t, strain, frequency_hz, enable_at, disable_at, duration,
                    reduction_db=math.nan, recovered_amplitude=math.nan)
         return out
     u = lockin_amplitude(t, strain, frequency_hz, enable_at - window, enable_at)
-    stop = disable_at if disable_at > enable_at else duration
+    stop = min(disable_at, duration) if disable_at > enable_at else duration
     c = lockin_amplitude(t, strain, frequency_hz, stop - window, stop)
     r = (lockin_amplitude(t, strain, frequency_hz, duration - window, duration)
          if disable_at > enable_at and duration - disable_at >= window else math.nan)
@@ -76,31 +76,67 @@ def steady_amplitudes(t, strain, frequency_hz, enable_at, disable_at, duration,
     return out
 
 
-def plot_run(series: dict, path, title: str = '', marks=()) -> None:
-    """Thesis-style figure (cf. Fig. 5.2/5.12): plate strain and controller response.
+def plot_run(series: dict, path, title: str = '', marks=(), spectra: bool = True) -> None:
+    """Thesis-style figure: time histories (cf. Figs. 5.2, 5.12) and power spectra in
+    dB (cf. Figs. 5.19, 5.20).
 
-    ``series`` maps topic -> (t, values); uses ``sensor/strain`` (microstrain)
-    and ``controller/state`` (V), plus ``actuator/voltage`` if present.
+    ``series`` maps topic -> (t, values); uses ``sensor/strain`` (microstrain),
+    ``controller/state`` (V) and ``actuator/voltage`` (V) where present.
+    ``marks`` (s) are drawn as dashed lines; with two marks (controller on,
+    off) the strain spectrum is shown for the windows before each of them
+    (uncontrolled and controlled), otherwise over the whole record.
     """
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.figure import Figure
+    from scipy import signal
     names = [('sensor/strain', 'plate response (microstrain)'),
              ('controller/state', 'controller response v (V)'),
              ('actuator/voltage', 'PZT voltage (V)')]
     present = [(k, label) for k, label in names if _find(series, k) is not None]
-    fig = Figure(figsize=(9, 2.6 * len(present) + 0.6), dpi=110)
-    axes = fig.subplots(len(present), 1, sharex=True, squeeze=False)[:, 0]
-    for ax, (key, label) in zip(axes, present):
+    if not present:
+        raise ValueError('no sensor/strain, controller/state or actuator/voltage in the bag')
+    cols = 2 if spectra else 1
+    fig = Figure(figsize=(9 + 4 * (cols - 1), 2.6 * len(present) + 0.6), dpi=110)
+    grid = fig.subplots(len(present), cols, squeeze=False,
+                        gridspec_kw={'width_ratios': [2.2, 1][:cols]})
+    for row, (key, label) in enumerate(present):
         t, v = _find(series, key)
+        ax = grid[row, 0]
         ax.plot(t, v, lw=0.4, color='k')
         ax.set_ylabel(label)
         ax.grid(True, lw=0.3)
         for m in marks:
             ax.axvline(m, color='tab:red', lw=0.8, ls='--')
-    axes[-1].set_xlabel('time (s)')
+        if row == len(present) - 1:
+            ax.set_xlabel('time (s)')
+        if not spectra or len(t) < 16:
+            continue
+        fs = 1.0 / float(np.median(np.diff(t)))
+        sp = grid[row, 1]
+        windows = [('whole record', t[0], t[-1] + 1.0 / fs)]
+        if len(marks) >= 2 and key == 'sensor/strain':
+            span = min(10.0, marks[0] - t[0], marks[1] - marks[0])
+            windows = [('no control', marks[0] - span, marks[0]),
+                       ('with control', marks[1] - span, marks[1])]
+        for name, a, b in windows:
+            sel = (t >= a) & (t < b)
+            if sel.sum() < 16:
+                continue
+            f, pxx = signal.welch(v[sel] - np.mean(v[sel]), fs=fs,
+                                  nperseg=min(int(sel.sum()), int(4 * fs)))
+            sp.plot(f, 10.0 * np.log10(np.maximum(pxx, 1e-30)), lw=0.7, label=name)
+        sp.set_xlim(0, min(100.0, fs / 2))
+        top = max(line.get_ydata().max() for line in sp.get_lines()) if sp.get_lines() else 0
+        sp.set_ylim(top - 110.0, top + 10.0)
+        sp.set_ylabel('power (dB)')
+        sp.grid(True, lw=0.3)
+        if len(windows) > 1:
+            sp.legend(fontsize=7)
+        if row == len(present) - 1:
+            sp.set_xlabel('frequency (Hz)')
     if title:
-        axes[0].set_title(title)
+        fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(str(path))
 

@@ -329,6 +329,9 @@ class PlantNode(SettingsNode):
         if self._pace_timer is None and not (self.bus is not None
                                              and plant.k % self.YIELD_EVERY == 0):
             self._publish_sample()
+        elif self._pace_timer is not None and self._behind():
+            # paced but late (timer granularity): catch up without waiting
+            self._publish_sample()
         else:
             # paced, or on an intra-process bus: hand control back to the executor
             # (parameter services, timers, /clock) before the next sample
@@ -339,15 +342,20 @@ class PlantNode(SettingsNode):
             self._due_publish = False
             self._publish_sample()
 
-    def _pace(self):
-        if not self._due_publish:
-            return
+    def _behind(self) -> bool:
+        """True when the next sample's wall-clock time has come (paced runs)."""
         rtf = self.values['real_time_factor']
         now = time.monotonic()
         if self._wall0 is None:
             self._wall0, self._k0 = now, self.plant.k
         target = self._wall0 + (self.plant.k - self._k0) / (self.sample_rate * rtf)
-        if now >= target:
+        if now - target > 1.0:
+            # more than a second late (e.g. after a pause): re-anchor, do not sprint
+            self._wall0, self._k0 = now, self.plant.k
+        return now >= target
+
+    def _pace(self):
+        if self._due_publish and self._behind():
             self._due_publish = False
             self._publish_sample()
 

@@ -1,0 +1,178 @@
+# Copyright 2026 The plate_saturation authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""``plate-saturation bag play``: republish a bag, with /clock, like ``ros2 bag play --clock``.
+
+Messages go out as the raw CDR bytes the bag holds, in timestamp order, with
+each topic's recorded QoS (reliability, durability; keep-all when recorded
+reliable). ``/clock`` is replayed from the bag when it holds one, otherwise
+generated from the message timestamps every ``clock_period`` of bag time, so
+nodes running with ``use_sim_time`` follow the recording. ``rate`` scales
+playback speed (0 = as fast as possible, each message after the previous).
+"""
+
+import struct
+import time
+
+__all__ = ['BagPlayer', 'play_main']
+
+_CLOCK = struct.Struct('<4siI')
+_HEADER = b'\x00\x01\x00\x00'
+
+
+class BagPlayer:
+    """Publish a bag's messages from ``node``.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        Node that owns the publishers.
+    path : path
+        Bag directory.
+    topics : sequence of str, optional
+        Topics to play (default all, except /rosout).
+    remap : dict
+        Topic renames, ``{'/sensor/feedback': '/other/feedback'}``.
+    clock_period : float
+        Bag seconds between generated /clock messages (when the bag has none
+        or /clock is not selected); 0 disables /clock.
+    """
+
+    def __init__(self, node, path, topics=None, remap=None, clock_period=0.01):
+        from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,
+                               ReliabilityPolicy)
+        from rosbags.rosbag2 import Reader
+        from .recording import get_message
+        self.node = node
+        self.reader = Reader(path)
+        self.reader.open()
+        remap = remap or {}
+        self.connections = [c for c in self.reader.connections
+                            if (topics is None and c.topic != '/rosout')
+                            or (topics is not None and c.topic in topics)]
+        self.publishers = {}
+        for conn in self.connections:
+            qos = conn.ext.offered_qos_profiles
+            reliable = not qos or qos[0].reliability.name == 'RELIABLE'
+            transient = bool(qos) and qos[0].durability.name == 'TRANSIENT_LOCAL'
+            profile = QoSProfile(
+                history=HistoryPolicy.KEEP_ALL if reliable else HistoryPolicy.KEEP_LAST,
+                depth=1000,
+                reliability=(ReliabilityPolicy.RELIABLE if reliable
+                             else ReliabilityPolicy.BEST_EFFORT),
+                durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
+                            else DurabilityPolicy.VOLATILE))
+            name = remap.get(conn.topic, conn.topic)
+            self.publishers[conn.id] = node.create_publisher(
+                get_message(conn.msgtype), name, profile)
+        self.clock_pub = None
+        self.clock_period_ns = int(clock_period * 1e9)
+        if clock_period > 0 and not any(c.topic == '/clock' for c in self.connections):
+            from rosgraph_msgs.msg import Clock
+            self.clock_pub = node.create_publisher(Clock, '/clock', 10)
+        self.published = {c.topic: 0 for c in self.connections}
+
+    def wait_acked(self, timeout=5.0) -> bool:
+        """Wait until reliable subscribers acknowledged everything published."""
+        from rclpy.duration import Duration
+        ok = True
+        for pub in self.publishers.values():
+            ok = pub.wait_for_all_acked(Duration(seconds=timeout)) and ok
+        return ok
+
+    def close(self):
+        """Close the bag."""
+        self.reader.close()
+
+    def messages(self):
+        """(publisher, topic, stamp_ns, raw) in timestamp order."""
+        topic_of = {c.id: c.topic for c in self.connections}
+        for conn, stamp, raw in self.reader.messages(connections=self.connections):
+            yield self.publishers[conn.id], topic_of[conn.id], stamp, raw
+
+    def play(self, rate=1.0, spin=None, should_stop=lambda: False):
+        """Publish everything; ``spin(seconds)`` services the node while waiting."""
+        start_wall = time.monotonic()
+        start_bag = None
+        next_clock = None
+        for pub, topic, stamp, raw in self.messages():
+            if should_stop():
+                break
+            if start_bag is None:
+                start_bag = stamp
+            if self.clock_pub is not None and (next_clock is None or stamp >= next_clock):
+                sec, nsec = divmod(stamp, 1_000_000_000)
+                self.clock_pub.publish(_CLOCK.pack(_HEADER, sec, nsec))
+                next_clock = stamp + self.clock_period_ns
+            if rate > 0:
+                due = start_wall + (stamp - start_bag) * 1e-9 / rate
+                while True:
+                    wait = due - time.monotonic()
+                    if wait <= 0:
+                        break
+                    if spin is not None:
+                        spin(min(wait, 0.05))
+                    else:
+                        time.sleep(min(wait, 0.05))
+            pub.publish(bytes(raw))
+            self.published[topic] += 1
+        return self.published
+
+
+def play_main(argv=None) -> int:
+    """Command line of ``plate-saturation bag play``."""
+    import argparse
+    import os
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    parser = argparse.ArgumentParser(prog='plate-saturation bag play')
+    parser.add_argument('path')
+    parser.add_argument('--rate', type=float, default=1.0,
+                        help='playback speed factor (0 = as fast as possible)')
+    parser.add_argument('--topics', nargs='*', help='topics to play (default: all)')
+    parser.add_argument('--remap', nargs='*', default=[], metavar='FROM:=TO')
+    parser.add_argument('--clock-period', type=float, default=0.01,
+                        help='bag seconds between generated /clock messages (0 = none)')
+    parser.add_argument('--wait', type=float, default=1.0,
+                        help='seconds to let subscribers match before playing')
+    args = parser.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    remap = {}
+    for item in args.remap:
+        src, _, dst = item.partition(':=')
+        if not dst:
+            parser.error(f'--remap expects FROM:=TO, got {item!r}')
+        remap[src] = dst
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node('bag_player', context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        player = BagPlayer(node, args.path, topics=args.topics, remap=remap,
+                           clock_period=args.clock_period)
+        end = time.monotonic() + args.wait
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        try:
+            counts = player.play(args.rate, spin=lambda s: executor.spin_once(timeout_sec=s))
+        except KeyboardInterrupt:
+            counts = player.published
+        player.wait_acked()
+        for topic, n in sorted(counts.items()):
+            print(f'{topic}: {n}')
+        player.close()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    return 0
