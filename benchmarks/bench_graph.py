@@ -13,6 +13,7 @@ the side) for:
 * composed   (b) the five nodes composed in one process, intra-process bus;
 * composed-dds  the same with every hop through DDS;
 * processes  (a) one process per node, as ros2 run starts them;
+* processes-6modes  the same with six plate modes integrated (issue 3: within 10 %);
 * run        `plate-saturation run` default: composed + in-process recording,
 
 and every figure's ratio to the chain and to the ring, which is what to
@@ -124,8 +125,11 @@ def main():
     results['composed'] = bench_graph(s, intra_process=True)
     results['composed-dds'] = bench_graph(min(s, 5.0), intra_process=False)
     results['processes'] = bench_graph(min(s, 5.0), processes=True)
+    results['processes-6modes'] = bench_graph(min(s, 5.0), processes=True,
+                                              sets=['plant.modes=6'])
     results['run'] = bench_run(s)
-    targets = {'composed': 10000.0, 'processes': 1000.0}
+    targets = {'composed': 10000.0, 'processes': 1000.0,
+               'processes-6modes': 0.9 * results['processes']}
     if args.json:
         print(json.dumps({'steps_per_s': results, 'targets': targets}, indent=2))
         return 0

@@ -94,3 +94,22 @@ def test_processes_arrangement_runs_and_records(tmp_path):
     assert summary['topics']['/sensor/strain'] == 4000
     assert '/saturation_controller' in summary['parameters']
     assert time.monotonic() - t0 < 200
+
+
+def test_numerical_commands_emit_json():
+    modes = subprocess.run([sys.executable, '-m', 'plate_saturation.cli', 'modes', '--count',
+                            '6', '--json'], capture_output=True, text=True, timeout=120)
+    assert modes.returncode == 0, modes.stderr
+    table = json.loads(modes.stdout)
+    assert [m['mode'] for m in table] == [1, 2, 3, 4, 5, 6]
+    assert table[1]['type'] == '1st torsion'
+    thesis = [17.9, 37.9, 98.7, 116.8, 145.4, 233.2]
+    for row, f in zip(table, thesis):
+        assert abs(row['frequency_hz'] / f - 1.0) < 0.015
+    place = subprocess.run([sys.executable, '-m', 'plate_saturation.cli', 'placement',
+                            '--modes', '1-2', '--json'], capture_output=True, text=True,
+                           timeout=300)
+    assert place.returncode == 0, place.stderr
+    result = json.loads(place.stdout)
+    assert result['modes'][0]['best'] == [1, 20]
+    assert len(result['f']) >= 2 and len(result['h']) == 18

@@ -399,7 +399,7 @@ class OfflineLoop:
             ``'feedback'`` (w, V), ``'strain'`` (plant gage, microstrain, eq. 2.35
             readout), ``'filtered_strain'`` (ClosedLoop's ``'strain'``),
             ``'gage_voltage'``, ``'state'`` (v, V, 0 while off), ``'command'``
-            (eq. 2.37 / 3.4, V), ``'voltage'`` (patch volts).
+            (eq. 2.37 / 3.4, V, before the clip), ``'voltage'`` (patch volts).
         every : int
             Keep every ``every``-th sample.
         record_from : int
@@ -490,7 +490,7 @@ class OfflineLoop:
                     if not absolute(vn).max() <= lim_min:
                         self._slow_fix(w, v, dv, vn, dvn)
                     # actuator clip (the gain is inside the plant matrix)
-                    cmd = minimum(maximum(cmd, nclim), clim)
+                    clipped = minimum(maximum(cmd, nclim), clim)
                     if recmask[done + j]:
                         for name, row in slots_rec:
                             out[name][ri] = s[:, row, 0]
@@ -499,10 +499,10 @@ class OfflineLoop:
                         if want_cmd:
                             out['command'][ri] = cmd
                         if want_volt:
-                            out['voltage'][ri] = amp * cmd
+                            out['voltage'][ri] = amp * clipped
                         ri += 1
                     gbuf[j] = s[:, base + _GAGE, 0]
-                    s[:, base, 0] = cmd
+                    s[:, base, 0] = clipped
                     if noise_on:
                         s[:, base + 1:, 0] = noise[j]
                     s = matmul(mats, s)

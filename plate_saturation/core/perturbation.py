@@ -375,7 +375,7 @@ def nonlinear_fixed_points(p: ModulationParameters):
 
     def resid(b2):
         s = _sigma_eff(p, b2)
-        return abs((p.xi + 0.5j * s) * (p.mu + 1j * p.sigma2) / ah + gh * b2) - p.f
+        return np.abs((p.xi + 0.5j * s) * (p.mu + 1j * p.sigma2) / ah + gh * b2) - p.f
 
     roots = []
     ideal = (p.dc_detuning == 0.0 and abs(ah.imag) < 1e-15 * abs(ah)
@@ -392,14 +392,14 @@ def nonlinear_fixed_points(p: ModulationParameters):
                     roots.append(b2)
     else:
         # bracket sign changes on a log grid up to where gamma^ b^2 alone exceeds 10 f
-        top = 10.0 * (p.f + abs((p.xi + 0.5j * p.sigma) * (p.mu + 1j * p.sigma2) / ah)) / abs(gh)
+        top = 1e4 * (p.f + abs((p.xi + 0.5j * p.sigma) * (p.mu + 1j * p.sigma2) / ah)) / abs(gh)
         if p.dc_detuning:
             top = max(top, 10.0 * (abs(p.sigma) + p.xi) / abs(p.dc_detuning))
-        grid = np.geomspace(top * 1e-12, top, 2000)
-        vals = np.array([resid(x) for x in grid])
+        grid = np.geomspace(top * 1e-15, top, 6000)
+        vals = resid(grid)
         for i in np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:])):
-            roots.append(optimize.brentq(resid, grid[i], grid[i + 1], xtol=1e-16 * grid[i + 1],
-                                         rtol=1e-14))
+            roots.append(optimize.brentq(lambda x: float(resid(x)), grid[i], grid[i + 1],
+                                         xtol=1e-16 * grid[i + 1], rtol=1e-14))
     roots = sorted(roots, reverse=True)
     out = []
     for idx, b2 in enumerate(roots):

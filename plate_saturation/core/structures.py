@@ -25,7 +25,7 @@ from .materials import (ALUMINIUM, GagePosition, INCH, Material, PatchGeometry, 
 from .modal import ModalModel
 from .pzt import patch_gain, pzt_c1
 
-__all__ = ['THESIS_MODE1_PATCH', 'plate_modal_model', 'thesis_plate_model']
+__all__ = ['THESIS_MODE1_PATCH', 'plate_modal_model', 'thesis_plate_model', 'roll_integral']
 
 THESIS_MODE1_PATCH = PatchGeometry(0.05 * INCH, 1.35 * INCH, 4.125 * INCH, 4.875 * INCH)
 """Mode-1 PZT pair: 1.3 in (along x) by 0.75 in at the root, centred across
@@ -33,10 +33,31 @@ the width -- the gain maximum of Table 4.1 (node (1, 20)), 0.05 in clear of
 the clamp fixture."""
 
 
+def roll_integral(shapes, n: int, points: int = 48) -> float:
+    """int int phi_n * (2y/b - 1) dA by Gauss-Legendre quadrature.
+
+    The modal weight of a base *rocking* about the centre line y = b/2: a
+    base acceleration a0*(1 + r*(2y/b - 1)), whose edges move 1 +/- r times
+    the centre, loads mode n with rho*h*(int phi_n dA + r * roll_integral).
+    Zero for modes symmetric about the centre line, and the only way pure
+    base motion reaches the torsion modes.
+    """
+    g = shapes.geometry
+    nodes, weights = np.polynomial.legendre.leggauss(points)
+    x = 0.5 * g.length * (nodes + 1.0)
+    t = nodes
+    y = 0.5 * g.width * (t + 1.0)
+    xx, yy = np.meshgrid(x, y, indexing='ij')
+    _, tt = np.meshgrid(x, t, indexing='ij')
+    w = np.outer(weights, weights) * 0.25 * g.length * g.width
+    return float(np.sum(w * shapes.phi(n, xx, yy) * tt))
+
+
 def plate_modal_model(shapes, frequencies_hz, damping_ratios, patches,
                       gage: GagePosition = THESIS_GAGE,
                       plate_material: Material = ALUMINIUM,
-                      pzt_material: Material = PZT_5A, polarities=None) -> ModalModel:
+                      pzt_material: Material = PZT_5A, polarities=None,
+                      roll: float = 0.0) -> ModalModel:
     """Modal model of a base-excited plate with PZT pairs (eqs. 2.33-2.36).
 
     Parameters
@@ -51,6 +72,11 @@ def plate_modal_model(shapes, frequencies_hz, damping_ratios, patches,
         One entry per actuator input.
     gage : GagePosition
         Strain-gage location.
+    roll : float
+        Base rocking ratio r: the base acceleration is a0*(1 + r*(2y/b - 1))
+        (see :func:`roll_integral`). A real shaker fixture is never perfectly
+        symmetric; the thesis drives the first torsion mode with its shaker
+        (sec. 5.3.2-5.3.3), which a symmetric base translation cannot do.
     polarities : sequence of {+1, -1}, optional
         Wiring of each patch pair. By default each pair is wired so that a
         positive voltage puts the gage in tension through the mode it drives
@@ -67,7 +93,9 @@ def plate_modal_model(shapes, frequencies_hz, damping_ratios, patches,
     h = shapes.geometry.thickness
     areal = plate_material.density * h
     count = len(frequencies_hz)
-    participation = tuple(areal * float(shapes.integral_phi(n)) for n in range(count))
+    participation = tuple(
+        areal * (float(shapes.integral_phi(n)) + (roll * roll_integral(shapes, n) if roll else 0.0))
+        for n in range(count))
     strain = np.array([1e6 * float(np.asarray(shapes.surface_strain(n, gage.x, gage.y)))
                        for n in range(count)])
     gains = np.zeros((count, len(patches)))

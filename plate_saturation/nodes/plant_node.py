@@ -90,6 +90,9 @@ class PlantNode(SettingsNode):
                   high=1.0e5),
         ParamSpec('excitation_noise', 0.0, 'Broadband base-acceleration noise, mg rms.',
                   low=0.0, high=1.0e6),
+        ParamSpec('excitation_roll', 0.0, 'Base rocking about the centre line y = b/2: the '
+                  'edges move (1 +/- roll) times the centre; non-zero lets the shaker drive '
+                  'the torsion modes (thesis sec. 5.3.2).', low=-1.0, high=1.0),
         ParamSpec('sensor_noise', 0.0005, 'Gage-amplifier output noise, V rms.', low=0.0,
                   high=100.0),
         ParamSpec('patches', DEFAULT_PATCHES, 'PZT pairs, four numbers each: x1, x2, y1, y2 '
@@ -183,7 +186,8 @@ class PlantNode(SettingsNode):
                 freqs[i] = f
         damping = list(values['damping_ratios'])
         damping = (damping + [damping[-1]] * n)[:n]
-        model = plate_modal_model(shapes, freqs, damping, patches)
+        model = plate_modal_model(shapes, freqs, damping, patches,
+                                  roll=values['excitation_roll'])
         if values['excitation_frequency'] >= 0.5 * values['sample_rate']:
             raise ValueError('excitation_frequency must lie below the Nyquist frequency')
         if max(freqs) >= 0.5 * values['sample_rate']:
@@ -207,7 +211,7 @@ class PlantNode(SettingsNode):
             new._rng = plant._rng
             self.plant = new
         else:
-            if changed & {'mode_frequencies', 'damping_ratios'}:
+            if changed & {'mode_frequencies', 'damping_ratios', 'excitation_roll'}:
                 plant.set_model(settings.model)
             if changed & {'excitation_amplitude', 'excitation_frequency', 'excitation_noise'}:
                 plant.set_excitation(settings.excitation)
