@@ -14,9 +14,9 @@ plant:
     # the plant owns simulated time: it publishes /clock and, with use_sim_time
     # (from /** above), stamps its own parameter events and logs with it too
     structure: plate
-    modes: 1
-    mode_frequencies: [17.9]     # measured first-mode frequency (sec. 5.1)
-    damping_ratios: [0.005]      # about 0.5 % structural damping (DESIGN sec. 5)
+    modes: 6                     # the plate solver's first six modes (sec. 3.1)
+    mode_frequencies: [17.9]     # mode 1 as measured (sec. 5.1); others from the solver
+    damping_ratios: [0.005]      # about 0.5 % structural damping, every mode (DESIGN sec. 5)
     excitation_amplitude: 11.95  # mg
     excitation_frequency: 17.9   # Hz
     excitation_noise: 0.0        # mg rms

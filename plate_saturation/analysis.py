@@ -232,11 +232,15 @@ def frequency_response(fmin=10.0, fmax=40.0, points=41, excitation_mg=11.95, alp
 def force_response(levels_mg=None, frequency_hz=17.9, alpha=0.05, gamma=1.0, xi=0.05,
                    frequency=8.95, coupling='position', highpass=0.5, duration=120.0,
                    natural_hz=17.9, damping=0.005, sample_rate=2000.0,
-                   progress=False) -> dict:
+                   progress=False, sweep='independent', dwell=30.0) -> dict:
     """Steady plate amplitude against base-excitation level (Figs. 5.10, 5.16).
 
     Open loop is linear in the level; closed loop follows it up to the
-    critical level of eq. 2.62 and stays at eq. 2.59 beyond.
+    critical level of eq. 2.62 and stays at eq. 2.59 beyond. ``sweep =
+    'independent'``: every level starts from its open-loop steady state with
+    the controller switched on at t = 0 (v(0) = 0.1 V), run ``duration`` s;
+    ``'continuation'``: the level is stepped up, ``dwell`` s per level, each
+    from the previous level's state (the controller stays on).
 
     Returns
     -------
@@ -255,11 +259,29 @@ def force_response(levels_mg=None, frequency_hz=17.9, alpha=0.05, gamma=1.0, xi=
     cases = [Case(model, excitation=ExcitationSettings(float(a), frequency_hz), sensor=sensor,
                   gains=gains, schedule=off) for a in levels]
     cases += [c.with_changes(schedule=on) for c in cases]
-    prog = _Progress('force-response', progress, duration)
-    res = run_cases(cases, duration, measure_periods=100,
-                    progress=lambda d, s: prog(d, s, sample_rate))
-    prog.close()
     n = len(levels)
+    if sweep == 'independent':
+        prog = _Progress('force-response', progress, duration)
+        res = run_cases(cases, duration, measure_periods=100,
+                        progress=lambda d, s: prog(d, s, sample_rate))
+        prog.close()
+    else:
+        loop = OfflineLoop([cases[0], cases[n]])
+        steps = int(round(dwell * sample_rate))
+        res = {'strain': np.zeros(2 * n), 'state': np.zeros(2 * n)}
+        prog = _Progress('force-response (continuation)', progress, dwell * n)
+        for i, a in enumerate(levels):
+            if i:
+                exc = ExcitationSettings(float(a), frequency_hz)
+                loop.set_excitation([exc, exc])
+            prog.base = i * dwell
+            rec = loop.run(steps, record=('strain', 'feedback', 'state'),
+                           record_from=steps // 2,
+                           progress=lambda d, s: prog(d, s, sample_rate))
+            m = measure(loop, rec, loop.cases)
+            res['strain'][[i, n + i]] = m['strain']
+            res['state'][[i, n + i]] = m['state']
+        prog.close()
     ref = cases[n].with_changes(excitation=ExcitationSettings(1.0, frequency_hz))
     p1 = pt.loop_parameters(ref.model, ref.excitation, ref.gains, ref.sensor, ref.actuator)
     critical_mg = pt.critical_forcing(p1) / p1.f
@@ -279,8 +301,8 @@ def force_response(levels_mg=None, frequency_hz=17.9, alpha=0.05, gamma=1.0, xi=
                            f=p1.f * max(levels.max(), 2 * critical_mg)))[1].strain},
             'settings': {'frequency_hz': frequency_hz, 'alpha': alpha, 'gamma': gamma,
                          'xi': xi, 'controller_frequency_hz': frequency,
-                         'coupling': coupling, 'highpass_hz': highpass,
-                         'seconds_per_point': duration}}
+                         'coupling': coupling, 'highpass_hz': highpass, 'sweep': sweep,
+                         'seconds_per_point': duration if sweep == 'independent' else dwell}}
 
 
 _STUDIES = {
@@ -530,7 +552,10 @@ def add_arguments(parser):
     fo.add_argument('--frequency', type=float, default=8.95)
     fo.add_argument('--coupling', choices=('position', 'velocity'), default='position')
     fo.add_argument('--highpass', type=float, default=0.5, help='AC coupling, Hz (0 = DC)')
-    fo.add_argument('--duration', type=float, default=120.0)
+    fo.add_argument('--duration', type=float, default=120.0, help='s per level (120)')
+    fo.add_argument('--sweep', choices=('independent', 'continuation'), default='independent')
+    fo.add_argument('--dwell', type=float, default=30.0,
+                    help='s per level with --sweep continuation (30)')
     gs = sub.add_parser('gain-study', help='time histories over alpha, gamma, xi and '
                         'initial conditions (Figs. 3.2, 5.5-5.8)')
     _common(gs)
@@ -603,7 +628,8 @@ def run(args) -> int:
                 args.max_mg / args.points, args.max_mg, args.points)
             res = force_response(levels, args.excitation_frequency, args.alpha, args.gamma,
                                  args.xi, args.frequency, args.coupling, args.highpass,
-                                 args.duration, **common)
+                                 args.duration, sweep=args.sweep, dwell=args.dwell,
+                                 **common)
             writer = _write_force
         else:
             res = gain_study(args.studies, args.excitation, args.duration,

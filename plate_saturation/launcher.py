@@ -218,7 +218,10 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     env = dict(os.environ)
     log(f'experiment {name}: {config} -> {out} (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, '
         f'{"processes" if processes else "composed"})')
+    structure = str(plant_params.get('structure', 'plate'))
     sample_topics = ['/' + t for t in LOOP_TOPICS]
+    if structure == 'beam':
+        sample_topics.append('/plant/tip_acceleration')
     expected_topics = set(sample_topics) | {'/clock', '/parameter_events',
                                             '/estimator/frequency'}
     tapped = () if processes or not intra_process else sorted(
@@ -557,18 +560,18 @@ class _ProcessesRunner:
                 raise RuntimeError(f'node {exe} exited with status {code}')
 
     def wait_matched(self, deadline, recorder=True):
-        need = {'/plant/gage_voltage': 2, '/plant/base_acceleration': 1,
-                '/sensor/strain': 1, '/sensor/feedback': 3, '/controller/state': 1,
-                '/controller/command': 2, '/actuator/voltage': 2}
-        if not recorder:
-            need = {t: n - 1 for t, n in need.items() if n > 1}
+        # every loop topic has its publisher and, when recording, the recorder; the
+        # actuator answers the plant; then a moment for the remaining matches
+        topics = ['/' + t for t in LOOP_TOPICS]
         while True:
-            missing = [t for t, n in need.items() if self.monitor.count_subscribers(t) < n]
-            if not missing:
+            missing = [t for t in topics if self.monitor.count_publishers(t) < 1
+                       or (recorder and self.monitor.count_subscribers(t) < 1)]
+            if not missing and self.monitor.count_subscribers('/actuator/voltage') >= 1:
                 break
             if time.monotonic() > deadline:
                 raise RuntimeError('loop not connected: ' + ', '.join(missing))
             self.spin(0.05)
+        self.spin(0.5)
 
     def start_plant(self):
         from rclpy.parameter import Parameter

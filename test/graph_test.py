@@ -122,7 +122,8 @@ def test_controller_output_only_while_enabled(graph_run):
 def test_graph_equals_the_chain_without_ros(graph_run):
     seen = graph_run[0]
     shapes = solve_plate_modes(count=6)
-    model = plate_modal_model(shapes, [17.9], [0.005], [THESIS_MODE1_PATCH])
+    freqs = [17.9] + list(shapes.frequencies_hz[1:6])        # as config/mode1.yaml says
+    model = plate_modal_model(shapes, freqs, [0.005] * 6, [THESIS_MODE1_PATCH])
     loop = ClosedLoop(model, ExcitationSettings(11.95, 17.9), SensorSettings(),
                       ControllerGains(), ActuatorSettings(),
                       schedule=Schedule(enable_at=1.0, disable_at=2.0), sensor_noise=0.0)

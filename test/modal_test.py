@@ -78,3 +78,19 @@ def test_validation():
         ModalModel((17.9,), (1.5,), (0.2,), ((1e-3,),), (1.0,)).validate()
     with pytest.raises(ValueError, match='one entry per mode'):
         ModalModel((17.9, 30.0), (0.01,), (0.2,), ((1e-3,),), (1.0,)).validate()
+
+
+def test_resonant_amplitude_from_rest_matches_the_analytic_response():
+    """Issue 3 item 6: start at rest, let the transient die (zeta = 0.5 %: 1/e in 1.8 s),
+    and compare the steady amplitude at resonance with the modal closed form."""
+    model = MODEL.truncated(1)
+    plant = ModalPlant(model, ExcitationSettings(11.95, 17.9), 2000.0, start_steady=False)
+    q = []
+    for k in range(int(50 * 2000)):
+        plant.step((0.0,))
+        if k >= 45 * 2000:
+            q.append(plant.modal_coordinates()[0])
+    w = 2 * math.pi * 17.9
+    expected = linear_amplitude(0.23 * 11.95 * MILLI_G, w, 0.005, w)
+    assert _peak(np.array(q)) == pytest.approx(expected, rel=0.005)
+    assert _peak(np.array(q)) == pytest.approx(expected, rel=2e-4)   # in fact far closer

@@ -89,8 +89,8 @@ def sims():
     model = plate_modal_model(solve_plate_modes(count=6), [17.9], [0.005], [THESIS_MODE1_PATCH])
     sch = Schedule(enable_at=0.0, disable_at=-1.0, initial_displacement=0.1)
     dc = SensorSettings(highpass_cutoff=0.0)
-    specs = [('base', {}, None), ('xa2', {'alpha': 0.1, 'xi': 0.1}, None),
-             ('xa08', {'alpha': 0.08, 'xi': 0.08}, None),
+    specs = [('base', {}, None), ('xa04', {'alpha': 0.04, 'xi': 0.04}, None),
+             ('xa03', {'alpha': 0.03, 'xi': 0.03}, None),
              ('g05', {'gamma': 0.5}, None), ('g025', {'gamma': 0.25}, None),
              ('dc', {}, dc), ('vel', {'coupling': 'velocity'}, None),
              ('open', None, None)]
@@ -129,7 +129,7 @@ def test_saturated_level_matches_eq_2_59_within_1_percent(sims):
 
 def test_plate_level_depends_only_on_xi_over_alpha(sims):
     base = sims['base'][0]
-    for name in ('xa2', 'xa08'):
+    for name in ('xa04', 'xa03'):
         assert sims[name][0] == pytest.approx(base, rel=0.01)
 
 

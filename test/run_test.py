@@ -92,3 +92,17 @@ def test_sqlite3_storage(tmp_path):
                            "m.topic_id = t.id where t.name = '/sensor/strain'").fetchone()
     assert rows[0] == 16000
     assert summary['storage'] == 'sqlite3'
+
+
+def test_beam_structure_runs_with_tip_accelerometer(tmp_path):
+    out = tmp_path / 'beam'
+    cmd = [sys.executable, '-m', 'plate_saturation.cli', 'run', 'beam_open_loop', '--out',
+           str(out), '--duration', '2.0', '--no-plot']
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['complete'] is True
+    assert summary['topics']['/plant/tip_acceleration'] == 4000
+    t, a = read_float64(out / 'bag', ['/plant/tip_acceleration'])['/plant/tip_acceleration']
+    # 35.8 mg through the stinger at resonance: metres per second squared at the tip
+    assert 1.0 < abs(a).max() < 100.0

@@ -58,6 +58,12 @@ class ModalModel:
         Microstrain at the gage per unit modal coordinate.
     names : tuple of str
         Mode names, e.g. '1st bending'.
+    cubic : tuple of float
+        c_n of a cubic modal stiffness force -c_n*q_n^3 (hardening for c_n > 0),
+        the amplitude-dependent frequency of the beam of sec. 6.2; empty or
+        zeros for a linear structure.
+    tip : tuple of float
+        phi_n at an output point (the beam's tip accelerometer); optional.
     """
 
     frequencies_hz: tuple
@@ -66,6 +72,8 @@ class ModalModel:
     actuation: tuple
     gage_strain: tuple
     names: tuple = ()
+    cubic: tuple = ()
+    tip: tuple = ()
 
     def validate(self) -> 'ModalModel':
         """Check shapes and values; raise ValueError."""
@@ -85,7 +93,18 @@ class ModalModel:
             raise ValueError('natural frequencies must be > 0 Hz')
         if not all(0.0 <= z < 1.0 for z in self.damping_ratios):
             raise ValueError('damping ratios must lie in [0, 1)')
+        for name in ('cubic', 'tip'):
+            values = getattr(self, name)
+            if values and len(values) != n:
+                raise ValueError(f'{name} must be empty or have one entry per mode ({n})')
+            if not all(math.isfinite(v) for v in values):
+                raise ValueError(f'{name} must be finite')
         return self
+
+    @property
+    def nonlinear(self) -> bool:
+        """True when any mode has a cubic stiffness."""
+        return any(c != 0.0 for c in self.cubic)
 
     @property
     def modes(self) -> int:
@@ -105,7 +124,8 @@ class ModalModel:
                        damping_ratios=self.damping_ratios[:modes],
                        participation=self.participation[:modes],
                        actuation=self.actuation[:modes], gage_strain=self.gage_strain[:modes],
-                       names=self.names[:modes])
+                       names=self.names[:modes], cubic=self.cubic[:modes],
+                       tip=self.tip[:modes])
 
     def with_damping(self, damping_ratios) -> 'ModalModel':
         """A copy with new damping ratios (one per mode)."""
@@ -195,7 +215,6 @@ class ModalPlant:
         n = model.modes
         self.x = np.zeros(2 * n + 2)
         self.x[2 * n] = 1.0
-        self._u = np.zeros(model.patches + 1)
         self._discretise()
         if start_steady:
             self.x[:2 * n] = self.steady_state_modal()
@@ -210,7 +229,7 @@ class ModalPlant:
         m = self.model
         n = m.modes
         size = 2 * n + 2
-        inputs = m.patches + 1
+        inputs = m.patches + 1 + (n if m.nonlinear else 0)
         a = np.zeros((size, size))
         b = np.zeros((size, inputs))
         amp = self.excitation.amplitude_mg * MILLI_G
@@ -224,6 +243,8 @@ class ModalPlant:
             for j in range(m.patches):
                 b[2 * i + 1, j] = m.actuation[i][j]
             b[2 * i + 1, m.patches] = -m.participation[i] * MILLI_G
+            if m.nonlinear:
+                b[2 * i + 1, m.patches + 1 + i] = 1.0
         a[2 * n, 2 * n + 1] = -om_ex
         a[2 * n + 1, 2 * n] = om_ex
         big = np.zeros((size + inputs, size + inputs))
@@ -232,8 +253,21 @@ class ModalPlant:
         e = linalg.expm(big * self.dt)
         self._ad = e[:size, :size].copy()
         self._bd = e[:size, size:].copy()
+        self._a = a
+        self._b = b
+        if m.nonlinear:
+            half = linalg.expm(big * 0.5 * self.dt)
+            self._ah = half[:size, :size].copy()
+            self._bh = half[:size, size:].copy()
+            self._cubic = np.asarray(m.cubic, dtype=float)
+            self._u = np.zeros(inputs)
+        else:
+            self._u = np.zeros(inputs)
         self._gage = np.zeros(size)
         self._gage[0:2 * n:2] = m.gage_strain
+        self._tip = np.zeros(n)
+        if m.tip:
+            self._tip[:] = m.tip
 
     def steady_state_modal(self) -> np.ndarray:
         """Open-loop steady state [q_n, q_n'] at the present generator phase.
@@ -293,10 +327,37 @@ class ModalPlant:
         return self.x[0:2 * self.model.modes:2].copy()
 
     def step(self, patch_voltages) -> None:
-        """Advance one sample with the patch voltages (V) held over it."""
+        """Advance one sample with the patch voltages (V) held over it.
+
+        Linear part exact (matrix exponential). A cubic stiffness is treated
+        as one more held input whose value is the cubic force at the step's
+        midpoint, predicted with the exact half-step of the linear part (a
+        second-order exponential midpoint scheme).
+        """
         u = self._u
-        u[:-1] = patch_voltages
-        u[-1] = self._noise
+        p = self.model.patches
+        u[:p] = patch_voltages
+        u[p] = self._noise
+        if self.model.nonlinear:
+            n = self.model.modes
+            u[p + 1:] = -self._cubic * self.x[0:2 * n:2] ** 3
+            mid = self._ah @ self.x + self._bh @ u
+            u[p + 1:] = -self._cubic * mid[0:2 * n:2] ** 3
+        self._last_u = u.copy()
         self.x = self._ad @ self.x + self._bd @ u
         self.k += 1
         self._draw_noise()
+
+    def tip_acceleration(self) -> float:
+        """Acceleration at the model's output point in m/s^2 at the present sample,
+        sum of tip_n * q_n'' with q'' from the equations of motion and the
+        inputs held over the last step."""
+        n = self.model.modes
+        u = getattr(self, '_last_u', None)
+        if u is None:
+            u = np.zeros(self._b.shape[1])
+        if self.model.nonlinear:
+            u = u.copy()
+            u[self.model.patches + 1:] = -self._cubic * self.x[0:2 * n:2] ** 3
+        qdd = (self._a @ self.x + self._b @ u)[1:2 * n:2]
+        return float(self._tip @ qdd)

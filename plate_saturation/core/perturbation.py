@@ -93,8 +93,15 @@ class ModulationParameters:
     sigma1, sigma2 : float
         Detunings omega_n - 2*lambda and Omega - omega_n (eq. 2.51), rad/s.
     dc_detuning : float
-        k of ``sigma -> sigma1 + sigma2 + k*b^2`` (static deflection fed back
-        through a DC-coupled sensor), rad/s/V^2; 0 with AC coupling.
+        k of ``sigma -> sigma1 + sigma2 + k*b^2``: the static deflection of the
+        DC part of the command, fed back to the controller (rad/s/V^2).
+    highpass_rad : float
+        Corner (rad/s) of the AC coupling the static deflection passes
+        through before it reaches the controller; 0 = DC-coupled. With AC
+        coupling the steady deflection is removed (fixed points as for k = 0)
+        but its slow modulation is not: a fifth state ``u`` (the low-passed
+        b^2) enters the Jacobian, ``sigma -> sigma + k*(b^2 - u)``,
+        ``u' = highpass_rad*(b^2 - u)``.
     omega_n, lam, omega : float
         Mode, controller and excitation frequencies (rad/s), for reference.
     volts_per_microstrain : float
@@ -111,6 +118,7 @@ class ModulationParameters:
     sigma1: float
     sigma2: float
     dc_detuning: float = 0.0
+    highpass_rad: float = 0.0
     omega_n: float = float('nan')
     lam: float = float('nan')
     omega: float = float('nan')
@@ -141,7 +149,7 @@ class FixedPoint:
     strain : float
         Plate amplitude in gage microstrain.
     eigenvalues : ndarray
-        Of the 4x4 Jacobian (Cartesian form), 1/s.
+        Of the 4x4 (5x5 with AC coupling) Jacobian, Cartesian form, 1/s.
     stable : bool
         All eigenvalues in the open left half-plane.
     kind : str
@@ -187,8 +195,10 @@ def loop_parameters(model, excitation, gains, sensor, actuator, mode: int = 0,
     actuator : ActuatorSettings
         Amplifier gain.
     dc_coupled : bool, optional
-        Whether the static deflection reaches the controller; by default
-        True iff the sensor has no AC coupling (``highpass_cutoff == 0``).
+        None (default): the static deflection reaches the controller through
+        the sensor's AC coupling (``highpass_rad``; DC-coupled if
+        ``highpass_cutoff == 0``). False: ignore it (k = 0, the thesis's
+        first-order theory). True: fully DC-coupled whatever the sensor.
     delays : bool
         Include the loop's phase lag in gamma^ (filters at Omega, plus one
         sample of hold: half a sample at the DAC, half on the held w).
@@ -221,20 +231,26 @@ def loop_parameters(model, excitation, gains, sensor, actuator, mode: int = 0,
                  for i in range(model.modes))
     dc_cmd = kappa * gam * 0.5
     strain_dc = static * actuator.amplifier_gain * dc_cmd
-    if dc_coupled is None:
-        dc_coupled = sensor.highpass_cutoff <= 0.0
-    w_dc_gain = c_strain * strain_dc if dc_coupled else 0.0
+    w_dc_gain = c_strain * strain_dc if dc_coupled is not False else 0.0
+    hp_rad = 2.0 * math.pi * sensor.highpass_cutoff if dc_coupled is None else 0.0
     a_hat = gains.alpha * lam / 4.0
     return ModulationParameters(
         mu=zeta * om_n, xi=gains.xi, f=force / (2.0 * om_n), alpha_hat=complex(a_hat),
         gamma_hat=complex(g / (4.0 * om_n)),
         sigma1=om_n - 2.0 * lam, sigma2=om - om_n,
-        dc_detuning=4.0 * a_hat * w_dc_gain, omega_n=om_n, lam=lam, omega=om,
+        dc_detuning=4.0 * a_hat * w_dc_gain, highpass_rad=hp_rad, omega_n=om_n, lam=lam,
+        omega=om,
         volts_per_microstrain=c_strain * abs(h), strain_dc_gain=strain_dc)
 
 
-def _sigma_eff(p, b2):
+def _sigma_eff(p, b2, u=None):
+    if p.highpass_rad > 0.0:
+        return p.sigma + p.dc_detuning * (b2 - (b2 if u is None else u))
     return p.sigma + p.dc_detuning * b2
+
+
+def _states(p):
+    return 5 if (p.highpass_rad > 0.0 and p.dc_detuning != 0.0) else 4
 
 
 def modulation_rhs(t, y, p: ModulationParameters):
@@ -244,21 +260,26 @@ def modulation_rhs(t, y, p: ModulationParameters):
     ----------
     t : float
         Slow time T1 (s); unused (autonomous).
-    y : array (4,)
+    y : array (4,) or (5,)
         ``[Re P, Im P, Re Q, Im Q]`` with P = a*exp(-i*gamma_2) (feedback V)
-        and Q the controller's complex amplitude (V).
+        and Q the controller's complex amplitude (V); a fifth entry ``u``
+        (V^2) when the static deflection passes an AC coupling.
     p : ModulationParameters
 
     Returns
     -------
-    ndarray (4,)
+    ndarray, same shape as y
     """
     P = complex(y[0], y[1])
     Q = complex(y[2], y[3])
     b2 = (Q * Q.conjugate()).real
+    u = y[4] if len(y) > 4 else None
     dP = -(p.mu + 1j * p.sigma2) * P - 1j * (p.f + p.gamma_hat * Q * Q)
-    dQ = -(p.xi + 0.5j * _sigma_eff(p, b2)) * Q - 1j * p.alpha_hat * P * Q.conjugate()
-    return np.array([dP.real, dP.imag, dQ.real, dQ.imag])
+    dQ = -(p.xi + 0.5j * _sigma_eff(p, b2, u)) * Q - 1j * p.alpha_hat * P * Q.conjugate()
+    out = [dP.real, dP.imag, dQ.real, dQ.imag]
+    if len(y) > 4:
+        out.append(p.highpass_rad * (b2 - u))
+    return np.array(out)
 
 
 def polar_rhs(t, y, p: ModulationParameters):
@@ -302,7 +323,7 @@ def integrate_modulation(p: ModulationParameters, t_end: float, a0=None, b0: flo
     """
     from scipy.integrate import solve_ivp
     P0 = linear_fixed_point(p) if a0 is None else complex(a0)
-    y0 = [P0.real, P0.imag, b0, 0.0]
+    y0 = [P0.real, P0.imag, b0, 0.0] + ([0.0] if _states(p) == 5 else [])
     t = np.linspace(0.0, t_end, samples)
     sol = solve_ivp(modulation_rhs, (0.0, t_end), y0, t_eval=t, args=(p,), method='LSODA',
                     rtol=1e-9, atol=1e-12)
@@ -310,13 +331,14 @@ def integrate_modulation(p: ModulationParameters, t_end: float, a0=None, b0: flo
 
 
 def jacobian(p: ModulationParameters, y) -> np.ndarray:
-    """4x4 Jacobian of :func:`modulation_rhs` at y (central differences)."""
+    """Jacobian of :func:`modulation_rhs` at y (central differences), 4x4 or 5x5."""
     y = np.asarray(y, dtype=float)
     scale = max(float(np.max(np.abs(y))), 1e-6)
     h = 1e-6 * scale
-    jac = np.empty((4, 4))
-    for j in range(4):
-        e = np.zeros(4)
+    n = y.size
+    jac = np.empty((n, n))
+    for j in range(n):
+        e = np.zeros(n)
         e[j] = h
         jac[:, j] = (modulation_rhs(0, y + e, p) - modulation_rhs(0, y - e, p)) / (2 * h)
     return jac
@@ -346,6 +368,8 @@ def classify(eigenvalues, tol: float = 1e-9):
 
 def _point(p, branch, P, Q):
     y = [P.real, P.imag, Q.real, Q.imag]
+    if _states(p) == 5:
+        y.append(abs(Q) ** 2)
     ev = np.linalg.eigvals(jacobian(p, y))
     stable, kind = classify(ev)
     return FixedPoint(branch, abs(P), abs(Q), abs(P) / p.volts_per_microstrain, ev, stable,
@@ -378,7 +402,8 @@ def nonlinear_fixed_points(p: ModulationParameters):
         return np.abs((p.xi + 0.5j * s) * (p.mu + 1j * p.sigma2) / ah + gh * b2) - p.f
 
     roots = []
-    ideal = (p.dc_detuning == 0.0 and abs(ah.imag) < 1e-15 * abs(ah)
+    ideal = ((p.dc_detuning == 0.0 or p.highpass_rad > 0.0)
+             and abs(ah.imag) < 1e-15 * abs(ah)
              and abs(gh.imag) < 1e-15 * abs(gh))
     if ideal:
         a_r, g_r = ah.real, gh.real
@@ -393,7 +418,7 @@ def nonlinear_fixed_points(p: ModulationParameters):
     else:
         # bracket sign changes on a log grid up to where gamma^ b^2 alone exceeds 10 f
         top = 1e4 * (p.f + abs((p.xi + 0.5j * p.sigma) * (p.mu + 1j * p.sigma2) / ah)) / abs(gh)
-        if p.dc_detuning:
+        if p.dc_detuning and not p.highpass_rad:
             top = max(top, 10.0 * (abs(p.sigma) + p.xi) / abs(p.dc_detuning))
         grid = np.geomspace(top * 1e-15, top, 6000)
         vals = resid(grid)

@@ -77,7 +77,7 @@ class PlantNode(SettingsNode):
     SPECS = (
         ParamSpec('structure', 'plate', 'Structure: plate (thesis ch. 2-5) or beam (ch. 6).',
                   kind='string', choices=('plate', 'beam'), read_only=True),
-        ParamSpec('modes', 1, 'Number of modes integrated (eq. 2.35).', kind='integer',
+        ParamSpec('modes', 6, 'Number of modes integrated (eq. 2.35).', kind='integer',
                   low=1, high=MAX_MODES),
         ParamSpec('mode_frequencies', [0.0], 'Natural frequency per mode, Hz; 0 or missing '
                   'entries take the plate solver\'s value (e.g. [17.9, 36.8] = measured).',
@@ -106,6 +106,15 @@ class PlantNode(SettingsNode):
                   '0 = as fast as possible.', low=0.0, high=1000.0),
         ParamSpec('duration', 0.0, 'Simulated time to run, s (0 = forever).', low=0.0,
                   high=1.0e7),
+        ParamSpec('shaker_moving_mass', 0.5, 'Beam: effective moving mass of shaker and '
+                  'stinger, kg; the stinger force is this times the shaker level.',
+                  low=1e-6, high=1e3),
+        ParamSpec('terfenol_coefficient', 1.0, 'Beam: force per squared current of the '
+                  'unbiased Terfenol-D actuator at 3.02 cm, N/A^2 (sec. 6.2).',
+                  low=1e-9, high=1e9),
+        ParamSpec('cubic_stiffness', 0.0, 'Beam: cubic stiffness of mode 1 per squared tip '
+                  'amplitude, 1/m^2; f = f1 (1 + 3/8 k A^2) (hardening > 0).',
+                  low=-1e6, high=1e6),
         ParamSpec('seed', 0, 'Seed of the noise generators.', kind='integer', low=0,
                   high=2 ** 31 - 1, read_only=True),
         ParamSpec('input_timeout', 0.5, 'Wall seconds to wait for an actuator sample before '
@@ -122,9 +131,7 @@ class PlantNode(SettingsNode):
         super().__init__('plant', **kwargs)
         self.done_future = Future()
         v = self.values
-        if v['structure'] != 'plate':
-            raise ValueError('structure beam is not available yet (thesis ch. 6 model '
-                             'pending); use structure plate')
+        self.beam = v['structure'] == 'beam'
         self.plant = ModalPlant(self.settings.model, self.settings.excitation,
                                 self.sample_rate, seed=v['seed'],
                                 start_steady=v['start_steady'])
@@ -134,6 +141,7 @@ class PlantNode(SettingsNode):
         self._noise_i = 0
         self.gage_pub = SamplePublisher(self, 'plant/gage_voltage')
         self.base_pub = SamplePublisher(self, 'plant/base_acceleration')
+        self.tip_pub = SamplePublisher(self, 'plant/tip_acceleration') if self.beam else None
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', QoSProfile(
             depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.clock_count = 0
@@ -166,6 +174,8 @@ class PlantNode(SettingsNode):
 
     # -- settings -----------------------------------------------------------
     def build(self, values):
+        if values['structure'] == 'beam':
+            return self._build_beam(values)
         if len(values['patches']) % 4 or not values['patches']:
             raise ValueError('patches needs four numbers (x1, x2, y1, y2 in inches) per pair')
         corners = values['patches']
@@ -198,6 +208,23 @@ class PlantNode(SettingsNode):
                                         values['excitation_noise']).validate()
         return PlantSettings(model, excitation, dict(values))
 
+    def _build_beam(self, values):
+        from plate_saturation.core.beam import beam_modal_model
+        if len(values['actuator_inputs']) != 1:
+            raise ValueError('the beam has one actuator (the Terfenol-D at 3.02 cm): '
+                             'give one actuator_inputs topic')
+        model = beam_modal_model(values['modes'], values['mode_frequencies'],
+                                 values['damping_ratios'], values['shaker_moving_mass'],
+                                 values['terfenol_coefficient'], values['cubic_stiffness'])
+        if max(model.frequencies_hz) >= 0.5 * values['sample_rate']:
+            raise ValueError('mode frequencies must lie below the Nyquist frequency')
+        if values['excitation_frequency'] >= 0.5 * values['sample_rate']:
+            raise ValueError('excitation_frequency must lie below the Nyquist frequency')
+        excitation = ExcitationSettings(values['excitation_amplitude'],
+                                        values['excitation_frequency'],
+                                        values['excitation_noise']).validate()
+        return PlantSettings(model, excitation, dict(values))
+
     def apply(self, settings, changed):
         self.settings = settings
         plant = self.plant
@@ -211,7 +238,8 @@ class PlantNode(SettingsNode):
             new._rng = plant._rng
             self.plant = new
         else:
-            if changed & {'mode_frequencies', 'damping_ratios', 'excitation_roll'}:
+            if changed & {'mode_frequencies', 'damping_ratios', 'excitation_roll',
+                          'shaker_moving_mass', 'terfenol_coefficient', 'cubic_stiffness'}:
                 plant.set_model(settings.model)
             if changed & {'excitation_amplitude', 'excitation_frequency', 'excitation_noise'}:
                 plant.set_excitation(settings.excitation)
@@ -292,6 +320,8 @@ class PlantNode(SettingsNode):
         self.awaiting = True
         self._sent_wall = time.monotonic()
         self.base_pub.publish(plant.base_acceleration_mg())
+        if self.tip_pub is not None:
+            self.tip_pub.publish(plant.tip_acceleration())
         self.gage_pub.publish(self.bridge.to_volts(plant.strain()) + self._sensor_noise())
 
     def on_input(self, j, value):
@@ -323,7 +353,11 @@ class PlantNode(SettingsNode):
         for j in range(len(self._got)):
             self._got[j] = False
         plant = self.plant
-        plant.step(self._u)
+        if self.beam:
+            # unbiased Terfenol-D: the force is quadratic in the current (sec. 6.2)
+            plant.step([i * i for i in self._u])
+        else:
+            plant.step(self._u)
         duration = self.values['duration']
         if duration > 0.0 and plant.k >= int(round(duration * self.sample_rate)):
             if not self.done_future.done():
