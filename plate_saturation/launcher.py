@@ -233,6 +233,13 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     interrupted = False
     wall0 = time.monotonic()
     recorder = None
+    # SIGINT/SIGTERM only raise a flag: the loop may be inside a node callback, where
+    # an exception would be caught by the executor instead of ending the run
+    stop = {'signal': None}
+
+    def on_signal(signum, frame):
+        stop['signal'] = signum
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         # nodes first, recorder second: every parameter event the bag holds is one
         # made while the graph was being recorded, so two runs give the same bag
@@ -243,6 +250,8 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
             runner.attach_tap(recorder)
         deadline = time.monotonic() + 60.0
         while not expected_topics <= recorder.subscribed:
+            if stop['signal'] is not None:
+                raise KeyboardInterrupt
             recorder.poll_events(0.1)
             if recorder.proc.poll() is not None:
                 raise RuntimeError(f'the recorder exited with status {recorder.proc.returncode}')
@@ -257,6 +266,8 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
         runner.start_plant()
         last = time.monotonic()
         while not runner.done():
+            if stop['signal'] is not None:
+                raise KeyboardInterrupt
             runner.spin(0.2)
             recorder.poll_events(0.0)
             if time.monotonic() - last > 5.0:
@@ -278,6 +289,9 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
         if recorder is not None:
             recorder.stop()
         raise
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     params = runner.parameters()
     published = runner.published()
     runner.stop()
@@ -360,6 +374,7 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
     summary = {
         'experiment': name,
         'complete': not interrupted and not count_mismatch,
+        'interrupted': bool(interrupted),
         'duration_s': duration,
         'simulated_s': sim_duration,
         'sample_rate_hz': fs,

@@ -106,3 +106,32 @@ def test_beam_structure_runs_with_tip_accelerometer(tmp_path):
     t, a = read_float64(out / 'bag', ['/plant/tip_acceleration'])['/plant/tip_acceleration']
     # 35.8 mg through the stinger at resonance: metres per second squared at the tip
     assert 1.0 < abs(a).max() < 100.0
+
+
+@pytest.mark.parametrize('sig', ['SIGINT', 'SIGTERM'])
+def test_a_stopped_run_leaves_a_complete_readable_bag(tmp_path, sig):
+    import signal
+    import time
+    out = tmp_path / 'stopped'
+    proc = subprocess.Popen([sys.executable, '-m', 'plate_saturation.cli', 'run', 'mode1',
+                             '--out', str(out), '--duration', '600', '--realtime',
+                             '--no-plot'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    seen = []
+    for line in proc.stdout:                       # wait until the loop is running
+        seen.append(line)
+        if line.startswith('graph connected'):
+            break
+    time.sleep(3.0)
+    proc.send_signal(getattr(signal, sig))
+    output, _ = proc.communicate(timeout=120)
+    output = ''.join(seen) + output
+    assert proc.returncode == 1, output          # incomplete, but cleanly closed
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['complete'] is False and summary['interrupted'] is True
+    assert summary['count_mismatch'] == {}
+    info = bag_info(out / 'bag')
+    n = info['topics']['/sensor/strain']['count']
+    assert n > 1000
+    for topic in SAMPLE_TOPICS:
+        assert info['topics'][topic]['count'] == n == summary['published'][topic]
