@@ -21,7 +21,10 @@ microseconds instead of an inter-process delivery.
 
 import importlib
 
-__all__ = ['EXECUTABLES', 'node_class', 'node_args', 'create_nodes', 'LOOP_TOPICS']
+__all__ = ['EXECUTABLES', 'node_class', 'node_args', 'create_nodes', 'LOOP_TOPICS',
+           'NodeSpec', 'graph_specs', 'published_topics']
+
+from dataclasses import dataclass, field
 
 EXECUTABLES = {
     'plant': 'plate_saturation.nodes.plant_node:PlantNode',
@@ -38,6 +41,88 @@ LOOP_TOPICS = ('plant/gage_voltage', 'plant/base_acceleration', 'sensor/strain',
                'sensor/feedback', 'controller/state', 'controller/command',
                'actuator/voltage')
 """Topics carrying one message per loop sample (relative names)."""
+
+
+INPUTS = {
+    'sensor_filter': {'plant/gage_voltage': 'plant'},
+    'frequency_estimator': {'sensor/feedback': 'sensor_filter'},
+    'saturation_controller': {'sensor/feedback': 'sensor_filter',
+                              'estimator/frequency': 'frequency_estimator'},
+    'actuator_driver': {'controller/command': 'saturation_controller'},
+    'plant': {},
+}
+"""Input topics of each executable and the executable that publishes them."""
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of a graph: executable, namespace and remappings."""
+
+    exe: str
+    namespace: str = '/'
+    remaps: tuple = field(default=())
+
+    @property
+    def key(self) -> str:
+        """Fully qualified name without the leading slash ('plant', 'mode1/...')."""
+        ns = self.namespace.strip('/')
+        return f'{ns}/{self.exe}' if ns else self.exe
+
+
+def graph_specs(params: dict) -> list:
+    """The nodes an experiment's parameter file describes.
+
+    Every top-level key naming an executable (``plant``, ``/mode2/actuator_driver``)
+    is one node, in that key's namespace; each of the five executables that has
+    no key runs once in the root namespace. A namespaced node whose input's
+    producer has no instance in the same namespace reads that input from the
+    root namespace (``sensor/feedback:=/sensor/feedback``): that is how two
+    controllers in ``/mode1`` and ``/mode2`` share one strain gage.
+    """
+    specs = {}
+    for key in params:
+        if key == '/**':
+            continue
+        parts = key.strip('/').split('/')
+        if parts[-1] in EXECUTABLES:
+            ns = '/' + '/'.join(parts[:-1])
+            specs[(parts[-1], ns)] = None
+    for exe in EXECUTABLES:
+        if not any(e == exe for e, _ in specs):
+            specs[(exe, '/')] = None
+    out = []
+    for exe, ns in specs:
+        remaps = []
+        if ns != '/':
+            for topic, producer in INPUTS[exe].items():
+                if (producer, ns) not in specs:
+                    remaps.append(f'{topic}:=/{topic}')
+        out.append(NodeSpec(exe, ns, tuple(remaps)))
+    order = list(EXECUTABLES)
+    return sorted(out, key=lambda s: (order.index(s.exe), s.namespace))
+
+
+OUTPUTS = {
+    'plant': ('plant/gage_voltage', 'plant/base_acceleration'),
+    'sensor_filter': ('sensor/strain', 'sensor/feedback'),
+    'frequency_estimator': ('estimator/frequency',),
+    'saturation_controller': ('controller/state', 'controller/command'),
+    'actuator_driver': ('actuator/voltage',),
+}
+"""Float64 topics each executable publishes (relative names)."""
+
+
+def published_topics(specs, structure='plate'):
+    """Fully qualified Float64 topics of a graph: (per-sample topics, event topics)."""
+    samples, events = [], []
+    for spec in specs:
+        ns = spec.namespace.rstrip('/')
+        outs = OUTPUTS[spec.exe] + (('plant/tip_acceleration',)
+                                    if spec.exe == 'plant' and structure == 'beam' else ())
+        for topic in outs:
+            full = f'{ns}/{topic}'
+            (events if spec.exe == 'frequency_estimator' else samples).append(full)
+    return samples, events
 
 
 def node_class(exe: str):
@@ -64,8 +149,12 @@ def node_args(params_file=None, overrides=(), namespace=None, remaps=()):
 
 
 def create_nodes(context, params_file, overrides=None, exes=tuple(EXECUTABLES),
-                 intra_process=True, bus=None):
-    """Instantiate the nodes in ``context``; return {exe: node}.
+                 intra_process=True, bus=None, specs=None):
+    """Instantiate the nodes in ``context``; return {spec.key: node}.
+
+    ``specs`` (see :func:`graph_specs`) default to one node per executable
+    in ``exes``, in the root namespace; root nodes are keyed by their
+    executable name ('plant'), namespaced ones by 'ns/exe'.
 
     ``overrides`` maps exe -> [(param, value), ...] (parameter overrides,
     which take precedence over the params file). With ``intra_process`` the
@@ -78,15 +167,19 @@ def create_nodes(context, params_file, overrides=None, exes=tuple(EXECUTABLES),
     overrides = overrides or {}
     if intra_process and bus is None:
         bus = IntraProcessBus()
+    if specs is None:
+        specs = [NodeSpec(exe) for exe in exes]
     nodes = {}
     try:
-        for exe in exes:
-            cls = node_class(exe)
-            nodes[exe] = cls(context=context, use_global_arguments=False,
-                             cli_args=node_args(params_file),
-                             parameter_overrides=[Parameter(n, value=v)
-                                                  for n, v in overrides.get(exe, ())],
-                             intra_process_bus=bus if intra_process else None)
+        for spec in specs:
+            cls = node_class(spec.exe)
+            nodes[spec.key] = cls(
+                context=context, use_global_arguments=False,
+                cli_args=node_args(params_file, remaps=spec.remaps),
+                namespace=spec.namespace,
+                parameter_overrides=[Parameter(n, value=v)
+                                     for n, v in overrides.get(spec.key, ())],
+                intra_process_bus=bus if intra_process else None)
     except Exception:
         for node in nodes.values():
             node.destroy_node()

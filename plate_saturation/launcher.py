@@ -40,7 +40,7 @@ import time
 
 import yaml
 
-from .graph import EXECUTABLES, LOOP_TOPICS
+from .graph import EXECUTABLES, graph_specs, LOOP_TOPICS, published_topics
 
 __all__ = ['find_config', 'merged_parameters', 'run_experiment', 'isolate_environment']
 
@@ -106,11 +106,12 @@ def merged_parameters(config: Path, overrides: dict) -> dict:
     return data
 
 
-def _node_params(data: dict, exe: str) -> dict:
+def _node_params(data: dict, key: str) -> dict:
+    """Parameters of one node ('plant', 'mode1/saturation_controller') incl. /**."""
     merged = dict(data.get('/**', {}).get('ros__parameters', {}))
-    for key, value in data.items():
-        if key != '/**' and key.strip('/').split('/')[-1] == exe:
-            merged.update(value.get('ros__parameters', {}))
+    for k, value in data.items():
+        if k != '/**' and k.strip('/') == key.strip('/'):
+            merged.update((value or {}).get('ros__parameters', {}))
     return merged
 
 
@@ -201,7 +202,9 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     plant_over['autostart'] = False
     data = merged_parameters(config, overrides)
     plant_params = _node_params(data, 'plant')
-    ctrl_params = _node_params(data, 'saturation_controller')
+    specs = graph_specs(data)
+    controllers = {spec.key: _node_params(data, spec.key) for spec in specs
+                   if spec.exe == 'saturation_controller'}
     fs = float(plant_params.get('sample_rate', 2000.0))
     run_duration = float(plant_params.get('duration', 0.0))
     if run_duration <= 0.0:
@@ -219,17 +222,15 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     log(f'experiment {name}: {config} -> {out} (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, '
         f'{"processes" if processes else "composed"})')
     structure = str(plant_params.get('structure', 'plate'))
-    sample_topics = ['/' + t for t in LOOP_TOPICS]
-    if structure == 'beam':
-        sample_topics.append('/plant/tip_acceleration')
-    expected_topics = set(sample_topics) | {'/clock', '/parameter_events',
-                                            '/estimator/frequency'}
+    sample_topics, event_topics = published_topics(specs, structure)
+    expected_topics = set(sample_topics) | set(event_topics) | {'/clock', '/parameter_events'}
     tapped = () if processes or not intra_process else sorted(
-        set(sample_topics) | {'/estimator/frequency'})
+        set(sample_topics) | set(event_topics))
     if processes:
-        runner = _ProcessesRunner(params_file, env, log)
+        runner = _ProcessesRunner(params_file, env, log, specs)
     else:
-        runner = _ComposedRunner(params_file, env, log, intra_process=intra_process)
+        runner = _ComposedRunner(params_file, env, log, intra_process=intra_process,
+                                 specs=specs)
     interrupted = False
     wall0 = time.monotonic()
     recorder = None
@@ -303,10 +304,10 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     expect = dict(published)
     closed = recorder.finish(expect, timeout=10.0 if interrupted else 120.0)
     summary = summarize(out, name, data, params, closed, published, fs, run_duration,
-                        wall_run, interrupted, ctrl_params)
+                        wall_run, interrupted, controllers)
     (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=_json_default))
     if plot:
-        _plot(out, name, summary, ctrl_params)
+        _plot(out, name, summary, controllers)
     return summary
 
 
@@ -324,9 +325,10 @@ def measure_graph(experiment='mode1', duration=10.0, processes=False, intra_proc
         params_file = Path(tmp) / 'params.yaml'
         params_file.write_text(yaml.safe_dump(data, sort_keys=False))
         env = dict(os.environ)
-        runner = (_ProcessesRunner(params_file, env, lambda *a: None) if processes else
-                  _ComposedRunner(params_file, env, lambda *a: None,
-                                  intra_process=intra_process))
+        specs = graph_specs(data)
+        runner = (_ProcessesRunner(params_file, env, lambda *a: None, specs) if processes
+                  else _ComposedRunner(params_file, env, lambda *a: None,
+                                       intra_process=intra_process, specs=specs))
         try:
             runner.start()
             deadline = time.monotonic() + 60.0
@@ -349,26 +351,53 @@ def _json_default(o):
     return str(o)
 
 
+def _components(plant) -> list:
+    comps = [float(plant.get('excitation_frequency', 17.9))]
+    for a, f in zip(plant.get('tone_amplitudes', []) or [], plant.get('tone_frequencies', [])
+                    or []):
+        if float(a) > 0:
+            comps.append(float(f))
+    return comps
+
+
 def summarize(out, name, data, params, closed, published, fs, duration, wall_run,
-              interrupted, ctrl_params) -> dict:
-    """Build summary.json from the bag (the bag is the record, not memory)."""
+              interrupted, controllers) -> dict:
+    """Build summary.json from the bag (the bag is the record, not memory).
+
+    Each controller is credited with the excitation component nearest twice
+    its frequency (its internally resonant mode); its reduction is that
+    component's strain amplitude just before switch-on against just before
+    switch-off. With several controllers the per-namespace figures are
+    ``reduction_db_<ns>``; excitation components no controller is tuned to
+    report ``tone_change_db`` (level with control minus without, dB).
+    """
     from .bagtools import bag_info, read_float64
-    from .report import steady_amplitudes
+    from .report import lockin_amplitude, steady_amplitudes
     bag = out / 'bag'
     info = bag_info(bag)
     topics = {t: v['count'] for t, v in info['topics'].items()}
     series = read_float64(bag, topics=[t for t in topics if t.endswith('sensor/strain')])
     plant = _node_params(data, 'plant')
-    f_ex = float(plant.get('excitation_frequency', 17.9))
+    comps = _components(plant)
     strain = next((v for k, v in series.items() if k.endswith('sensor/strain')), None)
     steps = max((topics.get(t, 0) for t in topics if t.endswith('plant/gage_voltage')),
                 default=0)
     sim_duration = steps / fs
-    amps = {}
-    if strain is not None:
-        amps = steady_amplitudes(strain[0], strain[1], f_ex,
-                                 float(ctrl_params.get('enable_at', -1.0)),
-                                 float(ctrl_params.get('disable_at', -1.0)), duration)
+    window = 2.0 if len(comps) == 1 else 4.0
+    per = {}
+    targeted = set()
+    for key in sorted(controllers):
+        c = controllers[key]
+        f_target = min(comps, key=lambda f: abs(f - 2.0 * float(c.get('frequency', 8.95))))
+        targeted.add(f_target)
+        amps = {}
+        if strain is not None:
+            amps = steady_amplitudes(strain[0], strain[1], f_target,
+                                     float(c.get('enable_at', -1.0)),
+                                     float(c.get('disable_at', -1.0)), duration,
+                                     window=window, others=comps)
+        per[key] = dict(amps, frequency_hz=f_target)
+    first = per[sorted(per)[0]] if per else {}
     count_mismatch = {t: {'published': n, 'recorded': topics.get(t, 0)}
                       for t, n in published.items() if topics.get(t, 0) != n}
     summary = {
@@ -378,13 +407,32 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
         'duration_s': duration,
         'simulated_s': sim_duration,
         'sample_rate_hz': fs,
-        'uncontrolled_amplitude': amps.get('uncontrolled_amplitude'),
-        'controlled_amplitude': amps.get('controlled_amplitude'),
-        'reduction_db': amps.get('reduction_db'),
-        'recovered_amplitude': amps.get('recovered_amplitude'),
+        'uncontrolled_amplitude': first.get('uncontrolled_amplitude'),
+        'controlled_amplitude': first.get('controlled_amplitude'),
+        'reduction_db': first.get('reduction_db'),
+        'recovered_amplitude': first.get('recovered_amplitude'),
         'amplitude_unit': 'microstrain (lock-in at the excitation frequency)',
-        'amplitude_windows_s': {'uncontrolled': amps.get('uncontrolled_window_s'),
-                                'controlled': amps.get('controlled_window_s')},
+        'amplitude_windows_s': {'uncontrolled': first.get('uncontrolled_window_s'),
+                                'controlled': first.get('controlled_window_s')},
+    }
+    if len(per) > 1:
+        for key, amps in per.items():
+            ns = key.split('/')[0] if '/' in key else key
+            summary[f'reduction_db_{ns}'] = amps.get('reduction_db')
+        summary['controllers'] = per
+    others = [f for f in comps if f not in targeted]
+    if others and strain is not None and per:
+        on = min(float(c.get('enable_at', -1.0)) for c in controllers.values())
+        offs = [float(c.get('disable_at', -1.0)) for c in controllers.values()]
+        off = min([o for o in offs if o > on] + [duration])
+        changes = {}
+        for f in others:
+            before = lockin_amplitude(strain[0], strain[1], f, on - window, on, comps)
+            after = lockin_amplitude(strain[0], strain[1], f, off - window, off, comps)
+            changes[f] = (20.0 * math.log10(after / before)
+                          if before > 0 and after > 0 else math.nan)
+        summary['tone_change_db'] = changes[others[0]] if len(others) == 1 else changes
+    summary.update({
         'topics': topics,
         'published': published,
         'count_mismatch': count_mismatch,
@@ -395,19 +443,20 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
         'bag': str(bag),
         'storage': info['storage'],
         'ros_domain_id': int(os.environ.get('ROS_DOMAIN_ID', '0')),
-    }
+    })
     return summary
 
 
-def _plot(out, name, summary, ctrl_params):
+def _plot(out, name, summary, controllers):
     from .bagtools import read_float64
     from .report import plot_run
     from .bagtools import bag_info
     wanted = [t for t in bag_info(out / 'bag')['topics']
               if t.endswith(('sensor/strain', 'controller/state', 'actuator/voltage'))]
     series = read_float64(out / 'bag', topics=wanted)
-    marks = [m for m in (float(ctrl_params.get('enable_at', -1)),
-                         float(ctrl_params.get('disable_at', -1))) if m >= 0]
+    first = controllers[sorted(controllers)[0]] if controllers else {}
+    marks = [m for m in (float(first.get('enable_at', -1)),
+                         float(first.get('disable_at', -1))) if m >= 0]
     r = summary.get('reduction_db')
     title = f'{name}: reduction {r:.1f} dB' if isinstance(r, float) and math.isfinite(r) \
         else name
@@ -422,9 +471,10 @@ class _ComposedRunner:
     without, every hop and the recording go through DDS.
     """
 
-    def __init__(self, params_file, env, log, intra_process=True):
+    def __init__(self, params_file, env, log, intra_process=True, specs=None):
         self.params_file = params_file
         self.log = log
+        self.specs = specs
         self.nodes = {}
         self.intra_process = intra_process
         self.bus = None
@@ -440,7 +490,8 @@ class _ComposedRunner:
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.bus = IntraProcessBus() if self.intra_process else None
         self.nodes = create_nodes(self.context, self.params_file,
-                                  intra_process=self.bus is not None, bus=self.bus)
+                                  intra_process=self.bus is not None, bus=self.bus,
+                                  specs=self.specs)
         self.executor = EventsExecutor(context=self.context)
         for node in self.nodes.values():
             self.executor.add_node(node)
@@ -521,20 +572,26 @@ class _ComposedRunner:
 class _ProcessesRunner:
     """One process per node (``plate-saturation node EXE``), watched from here."""
 
-    def __init__(self, params_file, env, log):
+    def __init__(self, params_file, env, log, specs):
         self.params_file = params_file
         self.env = env
         self.log = log
+        self.specs = specs
         self.procs = {}
         self._published = {}
 
     def start(self):
         import rclpy
         from rclpy.experimental import EventsExecutor
-        for exe in EXECUTABLES:
-            cmd = [sys.executable, '-m', 'plate_saturation.cli', 'node', exe, '--ros-args',
-                   '--params-file', str(self.params_file)]
-            self.procs[exe] = subprocess.Popen(cmd, env=self.env, start_new_session=True)
+        for spec in self.specs:
+            cmd = [sys.executable, '-m', 'plate_saturation.cli', 'node', spec.exe,
+                   '--ros-args', '--params-file', str(self.params_file)]
+            if spec.namespace != '/':
+                cmd += ['-r', f'__ns:={spec.namespace}']
+            for remap in spec.remaps:
+                cmd += ['-r', remap]
+            self.procs[spec.key] = subprocess.Popen(cmd, env=self.env,
+                                                    start_new_session=True)
         self.context = rclpy.Context()
         rclpy.init(context=self.context,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -551,7 +608,7 @@ class _ProcessesRunner:
             QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
 
     def wait_nodes(self, deadline):
-        want = {'/' + exe for exe in EXECUTABLES}
+        want = {'/' + spec.key for spec in self.specs}
         while True:
             names = {ns.rstrip('/') + '/' + n
                      for n, ns in self.monitor.get_node_names_and_namespaces()}
@@ -577,11 +634,12 @@ class _ProcessesRunner:
     def wait_matched(self, deadline, recorder=True):
         # every loop topic has its publisher and, when recording, the recorder; the
         # actuator answers the plant; then a moment for the remaining matches
-        topics = ['/' + t for t in LOOP_TOPICS]
+        topics, _ = published_topics(self.specs)
         while True:
             missing = [t for t in topics if self.monitor.count_publishers(t) < 1
                        or (recorder and self.monitor.count_subscribers(t) < 1)]
-            if not missing and self.monitor.count_subscribers('/actuator/voltage') >= 1:
+            inputs = [t for t in topics if t.endswith('/actuator/voltage')]
+            if not missing and all(self.monitor.count_subscribers(t) >= 1 for t in inputs):
                 break
             if time.monotonic() > deadline:
                 raise RuntimeError('loop not connected: ' + ', '.join(missing))
@@ -612,8 +670,7 @@ class _ProcessesRunner:
     def parameters(self):
         from rclpy.parameter_client import AsyncParameterClient
         out = {}
-        for node in ('/sensor_filter', '/frequency_estimator', '/saturation_controller',
-                     '/actuator_driver'):
+        for node in ['/' + spec.key for spec in self.specs if spec.exe != 'plant']:
             client = AsyncParameterClient(self.monitor, node)
             if not client.wait_for_services(timeout_sec=2.0):
                 continue

@@ -27,11 +27,15 @@ import numpy as np
 __all__ = ['lockin_amplitude', 'steady_amplitudes', 'plot_run']
 
 
-def lockin_amplitude(t, x, frequency_hz: float, start: float, stop: float) -> float:
+def lockin_amplitude(t, x, frequency_hz: float, start: float, stop: float,
+                     others=()) -> float:
     """Amplitude of the ``frequency_hz`` component of x over [start, stop).
 
-    The window is shortened to a whole number of periods; returns NaN when
-    fewer than two periods or 8 samples are available.
+    Least-squares fit of an offset and a cosine/sine pair at ``frequency_hz``
+    and at each frequency in ``others`` (fitted jointly, so a neighbouring
+    tone -- 18.9 Hz next to 17.9 Hz in sec. 5.3.3 -- does not leak in). The
+    window is shortened to a whole number of periods of ``frequency_hz``;
+    returns NaN when fewer than two periods or 8 samples are available.
     """
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
@@ -44,14 +48,16 @@ def lockin_amplitude(t, x, frequency_hz: float, start: float, stop: float) -> fl
     if sel.sum() < 8:
         return math.nan
     ts = t[sel]
-    om = 2.0 * math.pi * frequency_hz
-    basis = np.column_stack([np.ones_like(ts), np.cos(om * ts), np.sin(om * ts)])
-    coef, *_ = np.linalg.lstsq(basis, x[sel], rcond=None)
+    cols = [np.ones_like(ts)]
+    for f in (frequency_hz,) + tuple(f for f in others if abs(f - frequency_hz) > 1e-9):
+        om = 2.0 * math.pi * f
+        cols += [np.cos(om * ts), np.sin(om * ts)]
+    coef, *_ = np.linalg.lstsq(np.column_stack(cols), x[sel], rcond=None)
     return float(math.hypot(coef[1], coef[2]))
 
 
 def steady_amplitudes(t, strain, frequency_hz, enable_at, disable_at, duration,
-                      window=2.0) -> dict:
+                      window=2.0, others=()) -> dict:
     """Uncontrolled, controlled and recovered strain amplitudes and the reduction.
 
     Windows of equal length ``window`` (s): [enable_at - window, enable_at),
@@ -63,10 +69,10 @@ def steady_amplitudes(t, strain, frequency_hz, enable_at, disable_at, duration,
         out.update(uncontrolled_amplitude=math.nan, controlled_amplitude=math.nan,
                    reduction_db=math.nan, recovered_amplitude=math.nan)
         return out
-    u = lockin_amplitude(t, strain, frequency_hz, enable_at - window, enable_at)
+    u = lockin_amplitude(t, strain, frequency_hz, enable_at - window, enable_at, others)
     stop = min(disable_at, duration) if disable_at > enable_at else duration
-    c = lockin_amplitude(t, strain, frequency_hz, stop - window, stop)
-    r = (lockin_amplitude(t, strain, frequency_hz, duration - window, duration)
+    c = lockin_amplitude(t, strain, frequency_hz, stop - window, stop, others)
+    r = (lockin_amplitude(t, strain, frequency_hz, duration - window, duration, others)
          if disable_at > enable_at and duration - disable_at >= window else math.nan)
     out.update(uncontrolled_amplitude=u, controlled_amplitude=c,
                reduction_db=20.0 * math.log10(u / c) if u > 0 and c > 0 else math.nan,

@@ -25,4 +25,21 @@ def test_launch_description_starts_the_five_nodes(path):
     spec.loader.exec_module(module)
     from launch_ros.actions import Node
     nodes = [a for a in module.generate_launch_description().entities if isinstance(a, Node)]
-    assert len(nodes) == 5
+    assert len(nodes) >= 5
+
+
+def test_graph_of_every_config():
+    """What the launch files start, checked without launch_ros."""
+    import yaml
+    from plate_saturation.graph import graph_specs
+    for path in (ROOT / 'config').glob('*.yaml'):
+        specs = graph_specs(yaml.safe_load(path.read_text()))
+        exes = {s.exe for s in specs}
+        assert exes == {'plant', 'sensor_filter', 'frequency_estimator',
+                        'saturation_controller', 'actuator_driver'}, path.name
+    two = graph_specs(yaml.safe_load((ROOT / 'config' / 'two_modes.yaml').read_text()))
+    ctrl = [s for s in two if s.exe == 'saturation_controller']
+    assert [s.namespace for s in ctrl] == ['/mode1', '/mode2']
+    assert all('sensor/feedback:=/sensor/feedback' in s.remaps for s in ctrl)
+    drivers = [s for s in two if s.exe == 'actuator_driver']
+    assert all(s.remaps == () for s in drivers)

@@ -94,3 +94,20 @@ def test_resonant_amplitude_from_rest_matches_the_analytic_response():
     expected = linear_amplitude(0.23 * 11.95 * MILLI_G, w, 0.005, w)
     assert _peak(np.array(q)) == pytest.approx(expected, rel=0.005)
     assert _peak(np.array(q)) == pytest.approx(expected, rel=2e-4)   # in fact far closer
+
+
+def test_extra_tones_superpose_and_can_be_added_live():
+    one = ModalPlant(MODEL, ExcitationSettings(5.2, 17.9), 2000.0, start_steady=True)
+    two = ModalPlant(MODEL, ExcitationSettings(0.0, 17.9, 0.0, ((958.0, 36.8),)), 2000.0,
+                     start_steady=True)
+    both = ModalPlant(MODEL, ExcitationSettings(5.2, 17.9, 0.0, ((958.0, 36.8),)), 2000.0,
+                      start_steady=True)
+    for _ in range(3000):
+        for p in (one, two, both):
+            p.step((0.0,))
+        assert both.strain() == pytest.approx(one.strain() + two.strain(), rel=1e-9, abs=1e-9)
+    before = both.base_acceleration_mg()
+    both.set_excitation(ExcitationSettings(5.2, 17.9, 0.0, ((958.0, 36.8), (1.0, 18.9))))
+    assert both.base_acceleration_mg() == pytest.approx(before + 1.0)
+    with pytest.raises(ValueError, match='tone'):
+        ExcitationSettings(1.0, 17.9, 0.0, ((1.0, -3.0),)).validate()

@@ -148,11 +148,21 @@ class ExcitationSettings:
         Excitation frequency Omega/(2*pi) in Hz (> 0).
     noise_mg : float
         RMS of white base-acceleration noise in mg, held per sample (>= 0).
+    tones : tuple of (float, float)
+        Further harmonic components (amplitude mg, frequency Hz), e.g. the
+        second mode's 958 mg at 36.8 Hz and the 18.9 Hz "noise signal" of
+        thesis sec. 5.3.3.
     """
 
     amplitude_mg: float = 11.95
     frequency_hz: float = 17.9
     noise_mg: float = 0.0
+    tones: tuple = ()
+
+    @property
+    def components(self) -> tuple:
+        """All harmonic components ((amplitude_mg, frequency_hz), ...), main first."""
+        return ((self.amplitude_mg, self.frequency_hz),) + tuple(self.tones)
 
     def validate(self) -> 'ExcitationSettings':
         """Check fields; raise ValueError."""
@@ -164,6 +174,12 @@ class ExcitationSettings:
             raise ValueError('excitation amplitude and noise must be >= 0 mg')
         if self.frequency_hz <= 0.0:
             raise ValueError('excitation frequency must be > 0 Hz')
+        for tone in self.tones:
+            if len(tone) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v)
+                                         for v in tone):
+                raise ValueError('each extra tone is (amplitude mg, frequency Hz), finite')
+            if tone[0] < 0.0 or tone[1] <= 0.0:
+                raise ValueError('extra tones need amplitude >= 0 mg and frequency > 0 Hz')
         return self
 
 
@@ -194,8 +210,8 @@ class ModalPlant:
 
     Notes
     -----
-    State vector ``[q_1, q_1', ..., q_N, q_N', c, s]`` with ``c + i*s =
-    exp(i*Omega*t)``. :meth:`step` advances one sample with the patch
+    State vector ``[q_1, q_1', ..., q_N, q_N', c, s, c_2, s_2, ...]`` with
+    ``c + i*s = exp(i*Omega*t)`` (one rotating pair per harmonic component). :meth:`step` advances one sample with the patch
     voltages held; :meth:`strain` and :meth:`base_acceleration_mg` read the
     outputs at the present sample.
     """
@@ -213,8 +229,9 @@ class ModalPlant:
         self._noise_i = 0
         self._noise = 0.0
         n = model.modes
-        self.x = np.zeros(2 * n + 2)
-        self.x[2 * n] = 1.0
+        tones = len(self.excitation.components)
+        self.x = np.zeros(2 * n + 2 * tones)
+        self.x[2 * n::2] = 1.0
         self._discretise()
         if start_steady:
             self.x[:2 * n] = self.steady_state_modal()
@@ -228,25 +245,27 @@ class ModalPlant:
     def _discretise(self):
         m = self.model
         n = m.modes
-        size = 2 * n + 2
+        components = self.excitation.components
+        size = 2 * n + 2 * len(components)
         inputs = m.patches + 1 + (n if m.nonlinear else 0)
         a = np.zeros((size, size))
         b = np.zeros((size, inputs))
-        amp = self.excitation.amplitude_mg * MILLI_G
-        om_ex = 2.0 * math.pi * self.excitation.frequency_hz
         for i in range(n):
             w = 2.0 * math.pi * m.frequencies_hz[i]
             a[2 * i, 2 * i + 1] = 1.0
             a[2 * i + 1, 2 * i] = -w * w
             a[2 * i + 1, 2 * i + 1] = -2.0 * m.damping_ratios[i] * w
-            a[2 * i + 1, 2 * n] = -m.participation[i] * amp
+            for k, (amp_mg, _) in enumerate(components):
+                a[2 * i + 1, 2 * n + 2 * k] = -m.participation[i] * amp_mg * MILLI_G
             for j in range(m.patches):
                 b[2 * i + 1, j] = m.actuation[i][j]
             b[2 * i + 1, m.patches] = -m.participation[i] * MILLI_G
             if m.nonlinear:
                 b[2 * i + 1, m.patches + 1 + i] = 1.0
-        a[2 * n, 2 * n + 1] = -om_ex
-        a[2 * n + 1, 2 * n] = om_ex
+        for k, (_, f_hz) in enumerate(components):
+            om_ex = 2.0 * math.pi * f_hz
+            a[2 * n + 2 * k, 2 * n + 2 * k + 1] = -om_ex
+            a[2 * n + 2 * k + 1, 2 * n + 2 * k] = om_ex
         big = np.zeros((size + inputs, size + inputs))
         big[:size, :size] = a
         big[:size, size:] = b
@@ -277,16 +296,17 @@ class ModalPlant:
         """
         m = self.model
         n = m.modes
-        amp = self.excitation.amplitude_mg * MILLI_G
-        om = 2.0 * math.pi * self.excitation.frequency_hz
-        phase = complex(self.x[2 * n], self.x[2 * n + 1])
         out = np.zeros(2 * n)
-        for i in range(n):
-            w = 2.0 * math.pi * m.frequencies_hz[i]
-            h = 1.0 / complex(w * w - om * om, 2.0 * m.damping_ratios[i] * w * om)
-            z = -m.participation[i] * amp * h * phase
-            out[2 * i] = z.real
-            out[2 * i + 1] = (1j * om * z).real
+        for k, (amp_mg, f_hz) in enumerate(self.excitation.components):
+            amp = amp_mg * MILLI_G
+            om = 2.0 * math.pi * f_hz
+            phase = complex(self.x[2 * n + 2 * k], self.x[2 * n + 2 * k + 1])
+            for i in range(n):
+                w = 2.0 * math.pi * m.frequencies_hz[i]
+                h = 1.0 / complex(w * w - om * om, 2.0 * m.damping_ratios[i] * w * om)
+                z = -m.participation[i] * amp * h * phase
+                out[2 * i] += z.real
+                out[2 * i + 1] += (1j * om * z).real
         return out
 
     def set_model(self, model: ModalModel) -> None:
@@ -299,8 +319,19 @@ class ModalPlant:
         self._discretise()
 
     def set_excitation(self, excitation: ExcitationSettings) -> None:
-        """Swap shaker settings; the excitation phase stays continuous."""
-        self.excitation = excitation.validate()
+        """Swap shaker settings; the phase of every kept component stays continuous
+        (a new component starts at phase 0)."""
+        excitation = excitation.validate()
+        n = self.model.modes
+        old = len(self.excitation.components)
+        new = len(excitation.components)
+        if new != old:
+            x = np.zeros(2 * n + 2 * new)
+            x[2 * n::2] = 1.0
+            keep = 2 * n + 2 * min(old, new)
+            x[:keep] = self.x[:keep]
+            self.x = x
+        self.excitation = excitation
         self._discretise()
 
     def _draw_noise(self):
@@ -316,7 +347,10 @@ class ModalPlant:
     def base_acceleration_mg(self) -> float:
         """Base acceleration at the present sample in mg (sine + noise)."""
         n = self.model.modes
-        return self.excitation.amplitude_mg * float(self.x[2 * n]) + self._noise
+        total = self._noise
+        for k, (amp_mg, _) in enumerate(self.excitation.components):
+            total += amp_mg * float(self.x[2 * n + 2 * k])
+        return total
 
     def strain(self) -> float:
         """Bending strain at the gage at the present sample in microstrain."""

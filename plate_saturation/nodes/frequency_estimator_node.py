@@ -18,14 +18,22 @@
 (Hz) out, once per completed period once ``periods_averaged`` are in.
 A signal that stays inside the hysteresis band gives no estimate, and the
 node says so (rate-limited), never a wrong value.
+
+Beyond the gate's hysteresis and offset, ``hysteresis_mode``/``hysteresis_ratio``
+make the hysteresis a fraction of the signal's peak-to-peak amplitude (with
+``hysteresis`` as the floor), ``prefilter_center``/``prefilter_bandwidth`` put a
+band-pass around the expected frequency (0 = off), and ``snap_timing`` times
+each snap at V_P or at the preceding centre crossing; ``docs/estimator.md``
+gives the measured accuracy of each.
 """
 
 from plate_saturation.core.estimator import EstimatorSettings, FrequencyEstimator
+from plate_saturation.core.estimator import HYSTERESIS_MODES, SNAP_TIMINGS
 from plate_saturation.nodes.common import ParamSpec, SamplePublisher, SettingsNode, spin_node
 
 
 class FrequencyEstimatorNode(SettingsNode):
-    """Hysteresis comparator and period averaging."""
+    """Hysteresis comparator, optional band-pass prefilter, period averaging (sec. 6.1)."""
 
     SPECS = (
         ParamSpec('hysteresis', 0.02, 'V_P - V_N of the Schmitt trigger, V.',
@@ -38,6 +46,18 @@ class FrequencyEstimatorNode(SettingsNode):
                   low=1e-3, high=1.0e5),
         ParamSpec('max_frequency', 200.0, 'Highest plausible frequency, Hz.',
                   low=1e-3, high=1.0e5),
+        ParamSpec('hysteresis_mode', 'absolute', 'absolute: V_P - V_N = hysteresis; '
+                  'relative: max(hysteresis, hysteresis_ratio * peak-to-peak amplitude).',
+                  kind='string', choices=HYSTERESIS_MODES),
+        ParamSpec('hysteresis_ratio', 0.2, 'Hysteresis as a fraction of the peak-to-peak '
+                  'amplitude in the relative mode, (0, 1).', low=0.0, high=1.0),
+        ParamSpec('prefilter_center', 0.0, 'Centre of the band-pass prefilter, Hz '
+                  '(0 = off); within [min_frequency, max_frequency].', low=0.0, high=1.0e5),
+        ParamSpec('prefilter_bandwidth', 5.0, '-3 dB bandwidth of the band-pass prefilter, Hz; '
+                  'group delay 1/(pi * bandwidth) s.', low=1e-3, high=1.0e5),
+        ParamSpec('snap_timing', 'threshold', 'threshold: time snaps where the input crosses '
+                  'V_P; centre: at the preceding crossing of the offset.', kind='string',
+                  choices=SNAP_TIMINGS),
     )
 
     def __init__(self, **kwargs):
@@ -51,7 +71,12 @@ class FrequencyEstimatorNode(SettingsNode):
             sample_rate=values['sample_rate'], hysteresis=values['hysteresis'],
             offset=values['offset'], periods_averaged=values['periods_averaged'],
             min_frequency=values['min_frequency'],
-            max_frequency=values['max_frequency']).validate()
+            max_frequency=values['max_frequency'],
+            hysteresis_mode=values['hysteresis_mode'],
+            hysteresis_ratio=values['hysteresis_ratio'],
+            prefilter_center=values['prefilter_center'],
+            prefilter_bandwidth=values['prefilter_bandwidth'],
+            snap_timing=values['snap_timing']).validate()
 
     def apply(self, settings, changed):
         self.settings = settings
@@ -63,9 +88,13 @@ class FrequencyEstimatorNode(SettingsNode):
         if estimate is not None:
             self.frequency_pub.publish(estimate)
         elif self.estimator.silent_for > 2.0 / self.settings.min_frequency:
-            self.warn.warn('silent', 'no frequency estimate: the signal stays within the '
-                           f'hysteresis band {self.settings.hysteresis} V around '
-                           f'{self.settings.offset} V')
+            est = self.estimator
+            if est.status == 'warming up' or est.k * est.dt < 2.0 / self.settings.min_frequency:
+                return
+            where = 'filtered ' if self.settings.prefilter_center > 0.0 else ''
+            self.warn.warn('silent', f'no frequency estimate ({est.status}): the {where}'
+                           f'signal stays within the hysteresis band {est.hysteresis_now:.3g} V '
+                           f'around {self.settings.offset} V')
 
 
 def main(args=None):

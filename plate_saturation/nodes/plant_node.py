@@ -90,6 +90,11 @@ class PlantNode(SettingsNode):
                   high=1.0e5),
         ParamSpec('excitation_noise', 0.0, 'Broadband base-acceleration noise, mg rms.',
                   low=0.0, high=1.0e6),
+        ParamSpec('tone_amplitudes', [0.0], 'Further harmonic base-acceleration components, '
+                  'mg (one per tone_frequencies entry; 0 = none), e.g. the 958 mg at '
+                  '36.8 Hz of sec. 5.3.3.', kind='double_array', low=0.0, high=1.0e6),
+        ParamSpec('tone_frequencies', [1.0], 'Frequencies of the further components, Hz.',
+                  kind='double_array', low=1e-3, high=1.0e5),
         ParamSpec('excitation_roll', 0.0, 'Base rocking about the centre line y = b/2: the '
                   'edges move (1 +/- roll) times the centre; non-zero lets the shaker drive '
                   'the torsion modes (thesis sec. 5.3.2).', low=-1.0, high=1.0),
@@ -203,10 +208,20 @@ class PlantNode(SettingsNode):
         if max(freqs) >= 0.5 * values['sample_rate']:
             raise ValueError('mode frequencies must lie below the Nyquist frequency; '
                              'lower modes or raise sample_rate')
-        excitation = ExcitationSettings(values['excitation_amplitude'],
-                                        values['excitation_frequency'],
-                                        values['excitation_noise']).validate()
+        excitation = self._excitation(values)
         return PlantSettings(model, excitation, dict(values))
+
+    @staticmethod
+    def _excitation(values):
+        amps, freqs = values['tone_amplitudes'], values['tone_frequencies']
+        if len(amps) != len(freqs):
+            raise ValueError('tone_amplitudes and tone_frequencies need the same length')
+        if any(f >= 0.5 * values['sample_rate'] for a, f in zip(amps, freqs) if a > 0):
+            raise ValueError('tone frequencies must lie below the Nyquist frequency')
+        tones = tuple((float(a), float(f)) for a, f in zip(amps, freqs) if a > 0.0)
+        return ExcitationSettings(values['excitation_amplitude'],
+                                  values['excitation_frequency'],
+                                  values['excitation_noise'], tones).validate()
 
     def _build_beam(self, values):
         from plate_saturation.core.beam import beam_modal_model
@@ -220,10 +235,7 @@ class PlantNode(SettingsNode):
             raise ValueError('mode frequencies must lie below the Nyquist frequency')
         if values['excitation_frequency'] >= 0.5 * values['sample_rate']:
             raise ValueError('excitation_frequency must lie below the Nyquist frequency')
-        excitation = ExcitationSettings(values['excitation_amplitude'],
-                                        values['excitation_frequency'],
-                                        values['excitation_noise']).validate()
-        return PlantSettings(model, excitation, dict(values))
+        return PlantSettings(model, self._excitation(values), dict(values))
 
     def apply(self, settings, changed):
         self.settings = settings
@@ -233,7 +245,7 @@ class PlantNode(SettingsNode):
                              seed=self.values['seed'], start_steady=False)
             m = min(new.model.modes, plant.model.modes)
             new.x[:2 * m] = plant.x[:2 * m]
-            new.x[-2:] = plant.x[-2:]
+            new.x[2 * new.model.modes:] = plant.x[2 * plant.model.modes:]
             new.k = plant.k
             new._rng = plant._rng
             self.plant = new
@@ -241,7 +253,8 @@ class PlantNode(SettingsNode):
             if changed & {'mode_frequencies', 'damping_ratios', 'excitation_roll',
                           'shaker_moving_mass', 'terfenol_coefficient', 'cubic_stiffness'}:
                 plant.set_model(settings.model)
-            if changed & {'excitation_amplitude', 'excitation_frequency', 'excitation_noise'}:
+            if changed & {'excitation_amplitude', 'excitation_frequency', 'excitation_noise',
+                          'tone_amplitudes', 'tone_frequencies'}:
                 plant.set_excitation(settings.excitation)
         if 'real_time_factor' in changed:
             self._configure_pacing()
