@@ -174,18 +174,21 @@ def main(argv=None) -> int:
                          indent=1, default=str))
         return 0
     print(f'# sec. 6.1 estimator, fs {FS:g} Hz, {args.seeds} seeds x {args.seconds:g} s; '
-          f'prefilter {args.bandwidth:g} Hz wide at f*(1{args.detune:+g}), '
-          f'group delay {1e3 * s.prefilter_delay:.1f} ms; hysteresis {args.mode} '
+          f'prefilter {args.bandwidth:g} Hz at f*(1{args.detune:+g})')
+    print(f'# group delay {1e3 * s.prefilter_delay:.1f} ms; hysteresis {args.mode} '
           f'(ratio {args.ratio:g}, floor {args.hysteresis_floor:g} V); timing {args.timing}')
-    head = ' '.join(f'N={p:<5d}' for p in PERIODS)
-    print(f'{"f Hz":>7} {"A V":>6} {"SNR":>4} | std mHz  {head} | bias(N=1) | '
-          f'ramp lag, periods, N=' + ','.join(str(p) for p in PERIODS))
+    head = ' '.join(f'{"N=" + str(p):>7}' for p in PERIODS)
+    print(f'{"f Hz":>7} {"A V":>6} {"SNR":>4} | std mHz {head} | bias N=1')
     for r in rows:
         st = r['stats']
         stds = ' '.join(f'{st[p]["std_mhz"]:7.2f}' for p in PERIODS)
-        lags = ','.join(f'{r["ramp"][p]["lag_periods"]:.2f}' for p in PERIODS)
-        print(f'{r["frequency"]:7.3f} {r["amplitude"]:6g} {r["snr_db"]:4.0f} |          '
-              f'{stds} | {st[1]["bias_mhz"]:+8.2f}  | {lags}')
+        print(f'{r["frequency"]:7.3f} {r["amplitude"]:6g} {r["snr_db"]:4.0f} |         '
+              f'{stds} | {st[1]["bias_mhz"]:+8.2f}')
+    print(f'{"f Hz":>7} {"SNR":>4} | ramp lag, periods {head}')
+    for r in rows:
+        if r['amplitude'] == args.amplitudes[0]:
+            lags = ' '.join(f'{r["ramp"][p]["lag_periods"]:7.2f}' for p in PERIODS)
+            print(f'{r["frequency"]:7.3f} {r["snr_db"]:4.0f} |                   {lags}')
     print(f'# {elapsed:.1f} s')
     return 0
 

@@ -4,6 +4,12 @@
 # gage; one controller and one PZT pair per mode, in namespaces /mode1 and /mode2.
 # Each namespaced controller reads the shared /sensor/feedback (graph_specs remaps
 # inputs whose producer has no instance in the namespace to the root).
+# A third, uncontrolled tone at 18.9 Hz (1 mg) tests the filtering property of
+# Fig. 5.20: summary.json reports its level change as tone_change_db.
+# xi: the thesis gives none for this experiment. In this package's units the
+# saturation level of eq. 2.59 is 4*xi/(alpha*lambda); with the thesis's
+# alpha = 0.015, xi = 0.05 leaves mode 1 at 14 dB, and xi = 0.008 (just below the
+# thesis's 0.01-0.1 range) gives the thesis's ~30 dB (docs/reproduction.md).
 /**:
   ros__parameters:
     use_sim_time: true
@@ -17,14 +23,14 @@ plant:
     damping_ratios: [0.005]
     excitation_amplitude: 5.2            # mg at 17.9 Hz
     excitation_frequency: 17.9
-    tone_amplitudes: [958.0]             # mg at 36.8 Hz
-    tone_frequencies: [36.8]
+    tone_amplitudes: [958.0, 1.0]        # mg: mode 2, and the 18.9 Hz test tone
+    tone_frequencies: [36.8, 18.9]
     excitation_roll: 0.01                # 1 % rocking of the fixture drives the torsion mode
     # mode-1 pair at the root centre, mode-2 pair at the root corner (Table 4.1)
     patches: [0.05, 1.35, 4.125, 4.875, 0.05, 1.35, 0.225, 0.975]
     actuator_inputs: [/mode1/actuator/voltage, /mode2/actuator/voltage]
     sensor_noise: 0.0005
-    duration: 200.0
+    duration: 120.0
     seed: 1
 
 sensor_filter:
@@ -38,7 +44,7 @@ sensor_filter:
   ros__parameters:
     alpha: 0.015
     gamma: 1.0
-    xi: 0.05
+    xi: 0.008
     frequency: 8.95
     enabled: false
     enable_at: 20.0
@@ -49,7 +55,7 @@ sensor_filter:
   ros__parameters:
     alpha: 0.015
     gamma: 1.0
-    xi: 0.05
+    xi: 0.008
     frequency: 18.4
     enabled: false
     enable_at: 20.0

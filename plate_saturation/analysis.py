@@ -307,6 +307,7 @@ def force_response(levels_mg=None, frequency_hz=17.9, alpha=0.05, gamma=1.0, xi=
 
 _STUDIES = {
     'alpha': ('Fig. 3.2', 'alpha', [0.005, 0.015, 0.06, 0.075, 0.085, 0.09, 0.11, 0.5], {}),
+    'alpha_experiment': ('Fig. 5.4', 'alpha', [0.01, 0.05, 0.12], {}),
     'gamma': ('Fig. 5.5', 'gamma', [1.0, 0.5, 0.25], {}),
     'xi': ('Fig. 5.8', 'xi', [0.01, 0.05, 0.1], {}),
     'initial_displacement': ('Fig. 5.6', 'v0', [0.5, 1.0, 1.6, 2.0], {'alpha': 0.03}),
@@ -377,9 +378,22 @@ def gain_study(studies=tuple(_STUDIES), excitation_mg=11.95, duration=80.0, enab
             'theory_strain': fps[0].strain if fps else None,
             'theory_controller_v': fps[0].b if fps else None,
             'theory_kind': fps[0].kind if fps else None,
+            'transient_peak': float(np.abs(st[t >= enable_at]).max()) if t[-1] >= enable_at
+            else None,
+            'settling_s': _settling(t, st - np.mean(st[last]), a_s, enable_at),
             'envelope_strain': np.abs(st[:nb * block]).reshape(nb, block).max(1).tolist(),
             'envelope_v': np.abs(v[:nb * block]).reshape(nb, block).max(1).tolist()})
     return out
+
+
+def _settling(t, x, steady, start):
+    """Seconds after ``start`` until |x| stays below 1.2 x the steady amplitude."""
+    above = np.flatnonzero((np.abs(x) > 1.2 * steady) & (t >= start))
+    if above.size == 0:
+        return 0.0
+    if above[-1] >= len(t) - 1:
+        return None
+    return float(t[above[-1] + 1] - start)
 
 
 # -- output -------------------------------------------------------------------------------
@@ -477,11 +491,12 @@ def _write_gain(res, out):
     with open(os.path.join(out, 'gain-study.csv'), 'w', newline='') as fh:
         w = csv.writer(fh)
         w.writerow(['study', 'figure', 'value', 'strain', 'controller_v', 'theory_strain',
-                    'theory_controller_v', 'diverged'])
+                    'theory_controller_v', 'settling_s', 'transient_peak', 'diverged'])
         for name, st in res['studies'].items():
             for c in st['cases']:
                 w.writerow([name, st['figure'], c['value'], c['strain'], c['controller_v'],
-                            c['theory_strain'], c['theory_controller_v'], c['diverged']])
+                            c['theory_strain'], c['theory_controller_v'], c['settling_s'],
+                            c['transient_peak'], c['diverged']])
     studies = list(res['studies'])
     fig = _figure(len(studies), 2, 5.5, 2.8)
     t = res['envelope_t']
@@ -590,7 +605,9 @@ def _summary(name, res):
             th = c['theory_strain']
             lines.append(f'  {st["parameter"]}={c["value"]:<6} strain {c["strain"]:9.3f} '
                          f'(theory {th if th is not None else float("nan"):8.3f})  '
-                         f'v {c["controller_v"]:7.3f}{"  diverged" if c["diverged"] else ""}')
+                         f'v {c["controller_v"]:7.3f}  settles '
+                         f'{c["settling_s"] if c["settling_s"] is not None else "never"} s'
+                         f'{"  diverged" if c["diverged"] else ""}')
     return '\n'.join(lines)
 
 

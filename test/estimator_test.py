@@ -173,11 +173,12 @@ def test_relative_mode_follows_amplitude_steps_without_wrong_estimates():
     f = 17.9
     t = np.arange(int(16 * FS)) / FS
     amp = np.where(t < 4, 5.0, np.where(t < 8, 1e-3, np.where(t < 12, 0.0, 1.0)))
-    x = amp * np.sin(2 * math.pi * f * t) + 1e-6 * np.random.default_rng(1).standard_normal(
+    x = amp * np.sin(2 * math.pi * f * t) + 1e-7 * np.random.default_rng(1).standard_normal(
         t.size)
-    for prefilter in (0.0, f):
+    for prefilter in (0.0, 1.02 * f):
         tk, e = _run(x, _settings(None, prefilter_center=prefilter), skip=0.0)
-        assert np.abs(e - f).max() < 0.05
+        # the prefilter rings after each step: settle_tolerance holds the estimate back
+        assert np.abs(e - f).max() < 0.01
         assert np.abs(e - f)[np.abs(tk % 4.0 - 2.0) < 1.0].max() < 5e-3
         for k in (0, 1, 3):
             assert np.any((tk > 4 * k + 1.5) & (tk < 4 * k + 4))       # measured again
@@ -216,6 +217,7 @@ def test_implausible_periods_are_discarded():
     ({'prefilter_center': math.nan}, 'finite'),
     ({'periods_averaged': True}, 'periods_averaged'),
     ({'hysteresis': 0.0}, 'hysteresis'),
+    ({'settle_tolerance': 1.0}, 'settle_tolerance'),
 ])
 def test_invalid_settings_are_rejected(changes, match):
     with pytest.raises(ValueError, match=match):

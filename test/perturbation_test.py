@@ -152,7 +152,9 @@ def test_static_deflection_detunes_a_dc_coupled_controller(sims):
     assert mean == pytest.approx(p.strain_dc_gain * v * v, rel=0.01)
     # AC coupling: the same static deflection, but no detuning
     strain_ac, _, v_ac, mean_ac, p_ac = sims['base']
-    assert p_ac.dc_detuning == 0.0
+    assert p_ac.highpass_rad > 0.0            # removed in steady state by the 0.5 Hz filter
+    assert _stable(p_ac).a == pytest.approx(
+        _stable(p_ac.with_changes(dc_detuning=0.0)).a, rel=1e-9)
     assert mean_ac == pytest.approx(p_ac.strain_dc_gain * v_ac * v_ac, rel=0.01)
 
 

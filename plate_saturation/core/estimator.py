@@ -86,6 +86,12 @@ class EstimatorSettings:
     snap_timing : str
         'threshold': time each rising snap where the input crosses V_P (the
         gate). 'centre': time it at the preceding crossing of ``offset``.
+    settle_tolerance : float
+        With the prefilter on, a period counts only if the peak amplitudes of
+        the cycles before and after its closing snap differ by less than this
+        fraction: while the prefilter rings after an amplitude step (or the
+        onset or end of a signal) the estimator gives no estimate rather than
+        a wrong one. 0 turns the check off; [0, 1).
     """
 
     sample_rate: float = 2000.0
@@ -99,11 +105,13 @@ class EstimatorSettings:
     prefilter_center: float = 0.0
     prefilter_bandwidth: float = 5.0
     snap_timing: str = 'threshold'
+    settle_tolerance: float = 0.05
 
     def validate(self) -> 'EstimatorSettings':
         """Check every field and their combination; raise ValueError naming the first bad one."""
         for name in ('sample_rate', 'hysteresis', 'offset', 'min_frequency', 'max_frequency',
-                     'hysteresis_ratio', 'prefilter_center', 'prefilter_bandwidth'):
+                     'hysteresis_ratio', 'prefilter_center', 'prefilter_bandwidth',
+                     'settle_tolerance'):
             value = getattr(self, name)
             if (isinstance(value, bool) or not isinstance(value, (int, float))
                     or not math.isfinite(value)):
@@ -132,6 +140,9 @@ class EstimatorSettings:
         if self.snap_timing not in SNAP_TIMINGS:
             raise ValueError(f'snap_timing must be one of {", ".join(SNAP_TIMINGS)}, '
                              f'got {self.snap_timing!r}')
+        if not 0.0 <= self.settle_tolerance < 1.0:
+            raise ValueError('settle_tolerance must lie in [0, 1) (0 = off), got '
+                             f'{self.settle_tolerance}')
         if self.prefilter_bandwidth <= 0.0:
             raise ValueError(f'prefilter_bandwidth must be > 0 Hz, got {self.prefilter_bandwidth}')
         fc, bw = self.prefilter_center, self.prefilter_bandwidth
@@ -267,7 +278,8 @@ class FrequencyEstimator:
         self._warmup_left = (int(math.ceil(WARMUP_TIME_CONSTANTS * s.prefilter_delay
                                            * s.sample_rate)) if sos is not None else 0)
         self._envelope = 0.0
-        self._peak = 0.0
+        self._peak = self._trough = 0.0
+        self._cycle_peak = self._cycle_trough = 0.0
         self._window_start = self.k * self.dt
         self.status = 'warming up' if self._warmup_left else 'no signal'
 
@@ -279,6 +291,8 @@ class FrequencyEstimator:
         self._relative = settings.hysteresis_mode == 'relative'
         self._ratio = settings.hysteresis_ratio
         self._longest = 1.0 / settings.min_frequency
+        self._tolerance = settings.settle_tolerance if settings.prefilter_center > 0.0 else 0.0
+        self._track = self._relative or self._tolerance > 0.0
         self._reset_comparator()
 
     @property
@@ -301,8 +315,8 @@ class FrequencyEstimator:
     def _retune(self, t: float) -> None:
         """Relative mode: V_P - V_N from the last cycle's peak, at least ``hysteresis``."""
         s = self.settings
-        self._envelope = self._peak
-        self._peak = 0.0
+        self._envelope = max(self._peak, self._trough)
+        self._peak = self._trough = 0.0
         self._window_start = t
         half = 0.5 * max(s.hysteresis, 2.0 * self._ratio * self._envelope)
         self.trigger.set_thresholds(s.offset + half, s.offset - half)
@@ -326,10 +340,13 @@ class FrequencyEstimator:
                 self._warmup_left -= 1
                 return None
         s = self.settings
-        if self._relative:
-            a = abs(x - s.offset)
+        if self._track:
+            a = x - s.offset
             if a > self._peak:
                 self._peak = a
+            elif -a > self._trough:
+                self._trough = -a
+        if self._relative:
             if t - self._window_start > self._longest and (
                     self.trigger.high is not False or x <= s.offset):
                 # no snap for a whole longest period: the amplitude fell (or
@@ -340,8 +357,13 @@ class FrequencyEstimator:
             if self._last_snap is None or t - self._last_snap > 1.0 / s.min_frequency:
                 self.status = 'no signal'
             return None
+        peak, trough = self._peak, self._trough
+        previous, previous_trough = self._cycle_peak, self._cycle_trough
+        self._cycle_peak, self._cycle_trough = peak, trough
         if self._relative:
             self._retune(t)
+        else:
+            self._peak = self._trough = 0.0
         last, self._last_snap = self._last_snap, snap
         if last is None:
             self.status = 'averaging'
@@ -350,6 +372,11 @@ class FrequencyEstimator:
         if not (1.0 / s.max_frequency <= period <= 1.0 / s.min_frequency):
             self._periods.clear()
             self.status = 'implausible period'
+            return None
+        if self._tolerance and (abs(peak - previous) > self._tolerance * peak
+                                or abs(trough - previous_trough) > self._tolerance * trough):
+            self._periods.clear()
+            self.status = 'settling'
             return None
         self._periods.append(period)
         if len(self._periods) < s.periods_averaged:

@@ -58,6 +58,9 @@ class FrequencyEstimatorNode(SettingsNode):
         ParamSpec('snap_timing', 'threshold', 'threshold: time snaps where the input crosses '
                   'V_P; centre: at the preceding crossing of the offset.', kind='string',
                   choices=SNAP_TIMINGS),
+        ParamSpec('settle_tolerance', 0.05, 'With the prefilter on, a period counts only if '
+                  'consecutive cycle peaks differ by less than this fraction (0 = off).',
+                  low=0.0, high=1.0),
     )
 
     def __init__(self, **kwargs):
@@ -76,7 +79,8 @@ class FrequencyEstimatorNode(SettingsNode):
             hysteresis_ratio=values['hysteresis_ratio'],
             prefilter_center=values['prefilter_center'],
             prefilter_bandwidth=values['prefilter_bandwidth'],
-            snap_timing=values['snap_timing']).validate()
+            snap_timing=values['snap_timing'],
+            settle_tolerance=values['settle_tolerance']).validate()
 
     def apply(self, settings, changed):
         self.settings = settings
