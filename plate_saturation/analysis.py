@@ -42,7 +42,9 @@ from plate_saturation.core.actuator import ActuatorSettings
 from plate_saturation.core.chain import Schedule
 from plate_saturation.core.controller import ControllerGains
 from plate_saturation.core.modal import ExcitationSettings
-from plate_saturation.core.offline import Case, OfflineLoop, measure, run_cases
+from plate_saturation.core.materials import MILLI_G
+from plate_saturation.core.offline import (Case, OfflineLoop, lockin_amplitudes, measure,
+                                           run_cases)
 from plate_saturation.core.sensor import SensorSettings
 from plate_saturation.core.theory import linear_amplitude
 
@@ -205,7 +207,6 @@ def frequency_response(fmin=10.0, fmax=40.0, points=41, excitation_mg=11.95, alp
     result['closed_loop_cases'] = closed
     # theory
     om_n = 2 * math.pi * natural_hz
-    from plate_saturation.core.materials import MILLI_G
     p_n = model.participation[0] * excitation_mg * MILLI_G * abs(model.gage_strain[0])
     theory = {'open_loop_linear': [linear_amplitude(p_n, om_n, damping, 2 * math.pi * f)
                                    for f in freqs],
@@ -363,7 +364,6 @@ def gain_study(studies=tuple(_STUDIES), excitation_mg=11.95, duration=80.0, enab
     for i, (name, val) in enumerate(labels):
         st = rec['strain'][:, i]
         v = rec['state'][:, i]
-        from plate_saturation.core.offline import lockin_amplitudes
         a_s = lockin_amplitudes(t[last], st[last], natural_hz)[0][0]
         a_v = lockin_amplitudes(t[last], v[last], natural_hz / 2.0)[0][0]
         p = pt.loop_parameters(cases[i].model, cases[i].excitation, cases[i].gains,
@@ -432,10 +432,14 @@ def _write_frequency(res, out):
             row += [res['closed_loop_cases'][n][k][i] for n, k in keys]
             row += [res['theory'][n][b][i] for n in names for b in ('linear', 'upper', 'lower')]
             w.writerow(['' if v is None else v for v in row])
-    fig = _figure(1, len(names), 4.6, 3.8)
+    cols = min(4, len(names))
+    rows = int(math.ceil(len(names) / cols))
+    fig = _figure(rows, cols, 4.6, 3.8)
     f = np.asarray(res['frequency_hz'])
     for j, n in enumerate(names):
-        ax = fig.add_subplot(1, len(names), j + 1)
+        ax = fig.add_subplot(rows, cols, j + 1)
+        ax.semilogy(f, res['theory']['open_loop_linear'], '-', color='0.6', lw=0.8,
+                    label='open loop, exact linear')
         ax.semilogy(f, res['open_loop'], 'o', mfc='none', color='0.4', ms=4,
                     label='controller off')
         entry = res['closed_loop_cases'][n]
@@ -446,7 +450,8 @@ def _write_frequency(res, out):
         for br, c in (('linear', 'C0'), ('upper', 'C2'), ('lower', 'C1')):
             y = _none_to_nan(th[br])
             st = np.array([bool(s) if s is not None else False for s in th[br + '_stable']])
-            ax.semilogy(f, np.where(st, y, np.nan), '-', color=c, lw=1.4, label=f'{br} stable')
+            ax.semilogy(f, np.where(st, y, np.nan), '-', color=c, lw=1.4,
+                        label=f'{br} stable (eq. 2.57)')
             ax.semilogy(f, np.where(~st, y, np.nan), '--', color=c, lw=1.0,
                         label=f'{br} unstable')
         for cp, fa in res['theory']['autoparametric_hz'].items():
@@ -611,6 +616,21 @@ def _summary(name, res):
     return '\n'.join(lines)
 
 
+def _clean(obj):
+    """JSON-safe copy: NaN/inf become None, numpy scalars become floats."""
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
 def run(args) -> int:
     """Execute ``plate-saturation analyze STUDY``.
 
@@ -655,6 +675,7 @@ def run(args) -> int:
     except ValueError as exc:
         sys.stderr.write(f'analyze {name}: {exc}\n')
         return 2
+    res = _clean(res)
     written = []
     if args.out:
         os.makedirs(args.out, exist_ok=True)

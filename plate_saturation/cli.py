@@ -112,6 +112,11 @@ def _cmd_param(args) -> int:
     return paramcli.run(args)
 
 
+def _cmd_analyze(args) -> int:
+    from . import analysis
+    return analysis.run(args)
+
+
 def _cmd_placement(args) -> int:
     from . import placement_report
     return placement_report.run(args)
@@ -175,6 +180,12 @@ def build_parser() -> argparse.ArgumentParser:
     from . import modes_report
     modes_report.add_arguments(p)
     p.set_defaults(func=_cmd_modes)
+
+    p = sub.add_parser('analyze', help='frequency-response, force-response, gain-study '
+                       '(sec. 2.2, 3.2, 5.3)')
+    from . import analysis
+    analysis.add_arguments(p)
+    p.set_defaults(func=_cmd_analyze)
 
     p = sub.add_parser('placement', help='actuator placement: gain maps, controllability, '
                        'optimiser (ch. 4)')

@@ -351,6 +351,16 @@ def _json_default(o):
     return str(o)
 
 
+def _component_levels(plant) -> list:
+    out = [(float(plant.get('excitation_amplitude', 0.0)),
+            float(plant.get('excitation_frequency', 17.9)))]
+    for a, f in zip(plant.get('tone_amplitudes', []) or [], plant.get('tone_frequencies', [])
+                    or []):
+        if float(a) > 0:
+            out.append((float(a), float(f)))
+    return out
+
+
 def _components(plant) -> list:
     comps = [float(plant.get('excitation_frequency', 17.9))]
     for a, f in zip(plant.get('tone_amplitudes', []) or [], plant.get('tone_frequencies', [])
@@ -396,6 +406,11 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
                                      float(c.get('enable_at', -1.0)),
                                      float(c.get('disable_at', -1.0)), duration,
                                      window=window, others=comps)
+        level = next((a for a, f in _component_levels(plant) if f == f_target), None)
+        u, ctl = amps.get('uncontrolled_amplitude'), amps.get('controlled_amplitude')
+        if level is not None and u and ctl and math.isfinite(u) and math.isfinite(ctl):
+            # eq. 2.62: the forcing whose linear response equals the saturated level
+            amps['critical_mg'] = level * ctl / u
         per[key] = dict(amps, frequency_hz=f_target)
     first = per[sorted(per)[0]] if per else {}
     count_mismatch = {t: {'published': n, 'recorded': topics.get(t, 0)}
@@ -410,6 +425,7 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
         'uncontrolled_amplitude': first.get('uncontrolled_amplitude'),
         'controlled_amplitude': first.get('controlled_amplitude'),
         'reduction_db': first.get('reduction_db'),
+        'critical_mg': first.get('critical_mg'),
         'recovered_amplitude': first.get('recovered_amplitude'),
         'amplitude_unit': 'microstrain (lock-in at the excitation frequency)',
         'amplitude_windows_s': {'uncontrolled': first.get('uncontrolled_window_s'),
@@ -457,6 +473,8 @@ def _plot(out, name, summary, controllers):
     first = controllers[sorted(controllers)[0]] if controllers else {}
     marks = [m for m in (float(first.get('enable_at', -1)),
                          float(first.get('disable_at', -1))) if m >= 0]
+    if len(marks) == 1:
+        marks.append(float(summary.get('duration_s') or 0.0))
     r = summary.get('reduction_db')
     title = f'{name}: reduction {r:.1f} dB' if isinstance(r, float) and math.isfinite(r) \
         else name

@@ -109,7 +109,13 @@ def plot_run(series: dict, path, title: str = '', marks=(), spectra: bool = True
     for row, (key, label) in enumerate(present):
         t, v = _find(series, key)
         ax = grid[row, 0]
-        ax.plot(t, v, lw=0.4, color='k')
+        matches = _find_all(series, key)
+        if len(matches) > 1:          # one trace per namespaced instance (/mode1, /mode2)
+            for name, (tt, vv) in matches:
+                ax.plot(tt, vv, lw=0.4, label=name.rsplit('/', 2)[0] or '/')
+            ax.legend(fontsize=7, loc='upper right')
+        else:
+            ax.plot(t, v, lw=0.4, color='k')
         ax.set_ylabel(label)
         ax.grid(True, lw=0.3)
         for m in marks:
@@ -145,6 +151,11 @@ def plot_run(series: dict, path, title: str = '', marks=(), spectra: bool = True
         fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(str(path))
+
+
+def _find_all(series, key):
+    return [(name, value) for name, value in sorted(series.items())
+            if name == key or name.endswith('/' + key)]
 
 
 def _find(series, key):

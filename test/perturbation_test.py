@@ -11,7 +11,6 @@ from plate_saturation.core import perturbation as pt
 from plate_saturation.core import theory
 from plate_saturation.core.chain import Schedule
 from plate_saturation.core.controller import ControllerGains
-from plate_saturation.core.modal import ExcitationSettings
 from plate_saturation.core.offline import Case, run_cases
 from plate_saturation.core.plate_modes import solve_plate_modes
 from plate_saturation.core.sensor import SensorSettings
