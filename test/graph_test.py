@@ -131,3 +131,46 @@ def test_graph_equals_the_chain_without_ros(graph_run):
     assert_allclose(seen['sensor/strain'], ref['strain'], rtol=1e-9, atol=1e-9)
     assert_allclose(seen['controller/command'], ref['command'], rtol=1e-9, atol=1e-12)
     assert_allclose(seen['plant/gage_voltage'], ref['gage_voltage'], rtol=1e-9, atol=1e-12)
+
+
+def test_plant_holds_a_silent_input_and_goes_on(tmp_path):
+    """An actuator that stops answering: the plant warns, holds the last value after
+    input_timeout and keeps simulated time going -- it never hangs."""
+    from plate_saturation.nodes.common import encode_float64
+    from plate_saturation.nodes.plant_node import PlantNode
+    from rclpy.parameter import Parameter
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        plant = PlantNode(context=context, parameter_overrides=[
+            Parameter('modes', value=1), Parameter('duration', value=0.05),
+            Parameter('input_timeout', value=0.02), Parameter('startup_delay', value=0.0),
+            Parameter('autostart', value=False)])
+        fake = rclpy.create_node('fake_actuator', context=context)
+        pub = fake.create_publisher(Float64, 'actuator/voltage', sample_qos())
+        answered = []
+
+        def answer(raw):
+            if len(answered) < 50:             # answer the first 50 samples, then go silent
+                answered.append(1)
+                pub.publish(encode_float64(5.0))
+        fake.create_subscription(Float64, 'plant/gage_voltage', answer, sample_qos(), raw=True)
+        executor = EventsExecutor(context=context)
+        executor.add_node(plant)
+        executor.add_node(fake)
+        for _ in range(100):
+            executor.spin_until_future_complete(plant.done_future, timeout_sec=0.05)
+            if plant.gage_pub.pub.get_subscription_count() and pub.get_subscription_count():
+                break
+        plant.start()
+        for _ in range(400):
+            executor.spin_until_future_complete(plant.done_future, timeout_sec=0.1)
+            if plant.done:
+                break
+        assert plant.done                     # 100 samples, 50 of them without an answer
+        assert plant.timeouts == 50
+        assert plant._u == [5.0]              # the last input is held
+        fake.destroy_node()
+        plant.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
