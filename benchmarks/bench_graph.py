@@ -25,10 +25,8 @@ compare across machines (this one is shared and noisy). Targets (issue 2):
 
 import argparse
 import json
-import math
 import os
 from pathlib import Path
-import struct
 import subprocess
 import sys
 import tempfile

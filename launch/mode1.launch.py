@@ -11,7 +11,9 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""ros2 launch plate_saturation mode1.launch.py [config:=FILE]  (config/mode1.yaml).
+"""ros2 launch plate_saturation mode1.launch.py [config:=FILE].
+
+Starts config/mode1.yaml.
 
 One process per node, namespaces and remappings as the config's graph says;
 the plant starts once the loop is connected. Record with ros2 bag record -a.

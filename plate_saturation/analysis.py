@@ -167,8 +167,8 @@ def frequency_response(fmin=10.0, fmax=40.0, points=41, excitation_mg=11.95, alp
                 labels.append((cfg, d))
         for i, (cfg, d) in enumerate(labels):
             f0 = freqs[order[d][0]]
-            cases0[i] = cases0[i].with_changes(excitation=ExcitationSettings(excitation_mg,
-                                                                              float(f0)))
+            cases0[i] = cases0[i].with_changes(
+                excitation=ExcitationSettings(excitation_mg, float(f0)))
         loop = OfflineLoop(cases0)
         store = {i: np.zeros(points) for i in range(len(labels))}
         vstore = {i: np.zeros(points) for i in range(len(labels))}
@@ -588,8 +588,8 @@ def add_arguments(parser):
 def _summary(name, res):
     if name == 'frequency-response':
         f = res['frequency_hz']
-        lines = [f'{"f (Hz)":>7} {"open":>9} ' + ' '.join(f'{n[:22]:>22}'
-                                                           for n in res['closed_loop_cases'])]
+        names = ' '.join(f'{n[:22]:>22}' for n in res['closed_loop_cases'])
+        lines = [f'{"f (Hz)":>7} {"open":>9} ' + names]
         for i in range(len(f)):
             lines.append(f'{f[i]:7.2f} {res["open_loop"][i]:9.3f} ' + ' '.join(
                 f'{res["closed_loop_cases"][n]["strain"][i]:22.3f}'

@@ -40,7 +40,7 @@ import time
 
 import yaml
 
-from .graph import EXECUTABLES, graph_specs, LOOP_TOPICS, published_topics
+from .graph import graph_specs, published_topics
 
 __all__ = ['find_config', 'merged_parameters', 'run_experiment', 'isolate_environment']
 

@@ -28,7 +28,6 @@ time of the sample that caused it.
 """
 
 import json
-import math
 import os
 from pathlib import Path
 import signal

@@ -88,5 +88,5 @@ def test_quadratic_terfenol_drive_excites_twice_its_frequency():
     f, pxx = signal.welch(tip, fs=fs, nperseg=8192)
     assert f[np.argmax(pxx)] == pytest.approx(11.875, abs=0.3)
     t = np.arange(tip.size) / fs
-    assert amplitude_at(t, tip, 11.875, 0, t[-1]) > 20 * amplitude_at(t, tip, 11.875 / 2, 0,
-                                                                       t[-1])
+    half = amplitude_at(t, tip, 11.875 / 2, 0, t[-1])
+    assert amplitude_at(t, tip, 11.875, 0, t[-1]) > 20 * half

@@ -68,8 +68,8 @@ def _errors(f, amp, snr_db, n_avg, seeds, **kw):
     for seed in range(seeds):
         _, e = _run(_tone(f, amp, snr_db, seed), _settings(f, periods_averaged=n_avg, **kw)
                     if kw.get('prefilter_center', 1) else
-                    _settings(None, periods_averaged=n_avg, **{k: v for k, v in kw.items()
-                                                              if k != 'prefilter_center'}))
+                    _settings(None, periods_averaged=n_avg,
+                              **{k: v for k, v in kw.items() if k != 'prefilter_center'}))
         assert e.size > 5 * f
         err.append(e - f)
     return np.concatenate(err)

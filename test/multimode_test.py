@@ -2,7 +2,6 @@
 # Licensed under the Apache License, Version 2.0.
 """Five modes with the controller on mode 1 (thesis sec. 3.2, Figs. 3.4/3.5), no ROS."""
 
-import math
 
 import numpy as np
 from plate_saturation.core.actuator import ActuatorDriver, ActuatorSettings

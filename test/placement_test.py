@@ -66,8 +66,8 @@ def test_small_patch_is_laplacian_times_area(modes):
     x0, y0, d = 0.07, 0.09, 1e-4
     p = PatchGeometry(x0, x0 + d, y0, y0 + d)
     for n in range(5):
-        lap = modes.d2phi_dx2(n, x0 + d / 2, y0 + d / 2) + modes.d2phi_dy2(n, x0 + d / 2,
-                                                                             y0 + d / 2)
+        xc, yc = x0 + d / 2, y0 + d / 2
+        lap = modes.d2phi_dx2(n, xc, yc) + modes.d2phi_dy2(n, xc, yc)
         np.testing.assert_allclose(pl.patch_gains(modes, p, [n])[0], lap * d * d, rtol=1e-5)
 
 

@@ -2,8 +2,6 @@
 # Licensed under the Apache License, Version 2.0.
 """Live tuning and playback: param CLI round trips, bag play into a fresh controller."""
 
-import os
-from pathlib import Path
 import signal
 import subprocess
 import sys

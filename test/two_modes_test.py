@@ -6,8 +6,6 @@ import json
 import subprocess
 import sys
 
-import pytest
-
 
 def _run(tmp_path, experiment, *extra):
     out = tmp_path / experiment
@@ -26,8 +24,8 @@ def test_two_controllers_in_namespaces_suppress_both_modes_and_filter_the_tone(t
     for topic in ('/mode1/controller/command', '/mode2/controller/command',
                   '/mode1/actuator/voltage', '/mode2/actuator/voltage', '/sensor/feedback'):
         assert s['topics'][topic] == steps, topic
-    assert set(s['parameters']) >= {'/mode1/saturation_controller',
-                                     '/mode2/saturation_controller'}
+    wanted = {'/mode1/saturation_controller', '/mode2/saturation_controller'}
+    assert set(s['parameters']) >= wanted
     assert s['reduction_db_mode1'] >= 30.0
     assert s['reduction_db_mode2'] >= 30.0
     # Fig. 5.20: the 18.9 Hz tone no controller is tuned to passes unchanged

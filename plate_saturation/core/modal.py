@@ -211,7 +211,8 @@ class ModalPlant:
     Notes
     -----
     State vector ``[q_1, q_1', ..., q_N, q_N', c, s, c_2, s_2, ...]`` with
-    ``c + i*s = exp(i*Omega*t)`` (one rotating pair per harmonic component). :meth:`step` advances one sample with the patch
+    ``c + i*s = exp(i*Omega*t)`` (one rotating pair per harmonic component).
+    :meth:`step` advances one sample with the patch
     voltages held; :meth:`strain` and :meth:`base_acceleration_mg` read the
     outputs at the present sample.
     """

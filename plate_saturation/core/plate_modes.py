@@ -431,8 +431,8 @@ class PlateModes:
             across, along = self.nodal_counts(n)
             family = _FAMILY_NAMES.get((self.symmetric(n), along))
             if family is None:
-                names.append(f'({across}, {along}) '
-                              + ('symmetric' if self.symmetric(n) else 'antisymmetric'))
+                kind = 'symmetric' if self.symmetric(n) else 'antisymmetric'
+                names.append(f'({across}, {along}) ' + kind)
                 continue
             seen[family] = seen.get(family, 0) + 1
             names.append(f'{_ordinal(seen[family])} {family}')

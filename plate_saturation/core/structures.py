@@ -94,7 +94,8 @@ def plate_modal_model(shapes, frequencies_hz, damping_ratios, patches,
     areal = plate_material.density * h
     count = len(frequencies_hz)
     participation = tuple(
-        areal * (float(shapes.integral_phi(n)) + (roll * roll_integral(shapes, n) if roll else 0.0))
+        areal * (float(shapes.integral_phi(n))
+                 + (roll * roll_integral(shapes, n) if roll else 0.0))
         for n in range(count))
     strain = np.array([1e6 * float(np.asarray(shapes.surface_strain(n, gage.x, gage.y)))
                        for n in range(count)])
