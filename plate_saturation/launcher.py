@@ -45,17 +45,43 @@ from .graph import graph_specs, published_topics
 __all__ = ['find_config', 'merged_parameters', 'run_experiment', 'isolate_environment']
 
 
+_DOMAIN_LOCK = None
+
+
+def _claim_domain() -> int:
+    """A ROS domain in [1, 101] no other run on this machine holds (lock files)."""
+    import fcntl
+    import tempfile
+    global _DOMAIN_LOCK
+    lock_dir = Path(tempfile.gettempdir()) / 'plate_saturation_domains'
+    lock_dir.mkdir(exist_ok=True)
+    ids = list(range(1, 102))
+    random.SystemRandom().shuffle(ids)
+    for domain in ids:
+        handle = open(lock_dir / f'{domain}.lock', 'w')
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        _DOMAIN_LOCK = handle            # held until this process exits
+        return domain
+    return random.SystemRandom().randint(1, 101)
+
+
 def isolate_environment(env=None) -> dict:
     """Keep DDS on this machine and in a domain of its own (DESIGN sec. 7).
 
     Sets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless already set, and
-    a random ``ROS_DOMAIN_ID`` in [1, 101] unless already set -- export
-    either yourself to join a real multi-machine rig.
+    unless ``ROS_DOMAIN_ID`` is set, a domain in [1, 101] that no other run on
+    this machine holds (an flock'ed file per domain in the temp directory),
+    so two runs started at once never meet. Export either variable yourself to
+    join a real multi-machine rig or to tune a run from another terminal.
     """
     env = os.environ if env is None else env
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     if 'ROS_DOMAIN_ID' not in env:
-        env['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101))
+        env['ROS_DOMAIN_ID'] = str(_claim_domain())
     return env
 
 

@@ -1,15 +1,17 @@
 # Copyright 2026 The plate_saturation authors
 # Licensed under the Apache License, Version 2.0.
-"""Test isolation: DDS stays on this machine, each session in its own domain."""
+"""Test isolation: DDS stays on this machine, each session in a domain of its own.
+
+The session claims a free ROS domain with the same lock files `plate-saturation
+run` uses, so a test session, a demo and another session on this machine never
+meet; child processes inherit ROS_DOMAIN_ID.
+"""
 
 import os
-import random
 
-os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-if 'PLATE_SATURATION_TEST_DOMAIN' not in os.environ:
-    # one domain per test session; child processes inherit it
-    os.environ['PLATE_SATURATION_TEST_DOMAIN'] = str(
-        1 + (os.getpid() + random.SystemRandom().randint(0, 100)) % 101)
-os.environ['ROS_DOMAIN_ID'] = os.environ['PLATE_SATURATION_TEST_DOMAIN']
 os.environ.setdefault('MPLBACKEND', 'Agg')
+if 'PLATE_SATURATION_TEST_DOMAIN' not in os.environ:
+    from plate_saturation.launcher import _claim_domain
+    os.environ['PLATE_SATURATION_TEST_DOMAIN'] = str(_claim_domain())
+os.environ['ROS_DOMAIN_ID'] = os.environ['PLATE_SATURATION_TEST_DOMAIN']

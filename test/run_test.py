@@ -135,3 +135,22 @@ def test_a_stopped_run_leaves_a_complete_readable_bag(tmp_path, sig):
     assert n > 1000
     for topic in SAMPLE_TOPICS:
         assert info['topics'][topic]['count'] == n == summary['published'][topic]
+
+
+def test_runs_without_a_domain_claim_distinct_domains(tmp_path):
+    """Two runs started at once, no ROS_DOMAIN_ID exported: each gets its own domain."""
+    import os
+    env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+    procs = [subprocess.Popen([sys.executable, '-m', 'plate_saturation.cli', 'run', 'mode1',
+                               '--out', str(tmp_path / name), '--duration', '1.0',
+                               '--no-plot'], env=env, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True) for name in 'ab']
+    outputs = [p.communicate(timeout=300)[0] for p in procs]
+    assert all(p.returncode == 0 for p in procs), outputs
+    domains = [json.loads((tmp_path / n / 'summary.json').read_text())['ros_domain_id']
+               for n in 'ab']
+    assert domains[0] != domains[1]
+    for n in 'ab':                 # each recorded only its own graph
+        summary = json.loads((tmp_path / n / 'summary.json').read_text())
+        assert summary['topics']['/sensor/strain'] == 2000
+        assert summary['complete'] is True
