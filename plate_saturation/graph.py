@@ -125,6 +125,19 @@ def published_topics(specs, structure='plate'):
     return samples, events
 
 
+def consumers(specs) -> dict:
+    """Fully qualified topic -> number of graph nodes subscribing to it."""
+    out = {}
+    for spec in specs:
+        ns = spec.namespace.rstrip('/')
+        remap = dict(r.split(':=') for r in spec.remaps)
+        for topic in INPUTS[spec.exe]:
+            target = remap.get(topic, topic)
+            full = target if target.startswith('/') else f'{ns}/{target}'
+            out[full] = out.get(full, 0) + 1
+    return out
+
+
 def node_class(exe: str):
     """The node class behind executable ``exe``."""
     try:

@@ -174,8 +174,11 @@ class _Recorder:
                 return
             timeout = 0.0
 
-    def finish(self, expect, timeout=60.0):
-        """Ask for the expected counts, wait for the bag to close."""
+    def finish(self, expect, timeout=60.0, idle=None):
+        """Ask for the expected counts, wait for the bag to close.
+
+        ``idle(seconds)`` keeps the caller's executor turning meanwhile.
+        """
         from .recording import write_frame
         try:
             write_frame(self.proc.stdin, b'J',
@@ -185,7 +188,12 @@ class _Recorder:
             pass
         end = time.monotonic() + timeout + 10.0
         while self.closed is None and time.monotonic() < end and self.proc.poll() is None:
-            self.poll_events(0.2)
+            self.poll_events(0.05 if idle else 0.2)
+            if idle is not None:
+                try:
+                    idle(0.05)
+                except Exception:      # a node process ended: keep waiting for the bag
+                    idle = None
         self.poll_events(0.0)
         self.stop()
         return self.closed
@@ -321,14 +329,20 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
             signal.signal(sig, handler)
     params = runner.parameters()
     published = runner.published()
-    runner.stop()
     log(f'loop finished after {wall_run:.1f} s wall; closing the bag')
     if not published and not interrupted:
         # separate processes: every loop topic carries one message per sample
         steps = int(round(run_duration * fs))
         published = {t: steps for t in sample_topics}
     expect = dict(published)
-    closed = recorder.finish(expect, timeout=10.0 if interrupted else 120.0)
+    # the publishers stay alive until the recorder has everything: a reliable writer
+    # destroyed before its reader acknowledged drops what is still in flight
+    runner.flush()
+    try:
+        closed = recorder.finish(expect, timeout=10.0 if interrupted else 120.0,
+                                 idle=runner.spin)
+    finally:
+        runner.stop()
     summary = summarize(out, name, data, params, closed, published, fs, run_duration,
                         wall_run, interrupted, controllers)
     (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=_json_default))
@@ -375,6 +389,10 @@ def _json_default(o):
     if isinstance(o, float) and not math.isfinite(o):
         return None
     return str(o)
+
+
+def _node_params_from_file(path, key) -> dict:
+    return _node_params(yaml.safe_load(Path(path).read_text()) or {}, key)
 
 
 def _component_levels(plant) -> list:
@@ -599,13 +617,16 @@ class _ComposedRunner:
                 n: node.get_parameter(n).value for n in names}
         return out
 
-    def stop(self):
-        import rclpy
+    def flush(self):
         if self.tap is not None:
             try:
                 self.tap.flush()
             except (BrokenPipeError, ValueError):
                 pass
+
+    def stop(self):
+        import rclpy
+        self.flush()
         for node in self.nodes.values():
             self.executor.remove_node(node)
             node.destroy_node()
@@ -676,14 +697,20 @@ class _ProcessesRunner:
                 raise RuntimeError(f'node {exe} exited with status {code}')
 
     def wait_matched(self, deadline, recorder=True):
-        # every loop topic has its publisher and, when recording, the recorder; the
-        # actuator answers the plant; then a moment for the remaining matches
+        # every loop topic: its publisher, each of its graph subscribers and, when
+        # recording, the recorder; the plant's own inputs count as graph subscribers
+        from .graph import consumers
         topics, _ = published_topics(self.specs)
+        need = consumers(self.specs)
+        plant = _node_params_from_file(self.params_file, 'plant')
+        for t in plant.get('actuator_inputs', ['actuator/voltage']):
+            full = t if t.startswith('/') else '/' + t
+            need[full] = need.get(full, 0) + 1
         while True:
             missing = [t for t in topics if self.monitor.count_publishers(t) < 1
-                       or (recorder and self.monitor.count_subscribers(t) < 1)]
-            inputs = [t for t in topics if t.endswith('/actuator/voltage')]
-            if not missing and all(self.monitor.count_subscribers(t) >= 1 for t in inputs):
+                       or self.monitor.count_subscribers(t)
+                       < need.get(t, 0) + (1 if recorder else 0)]
+            if not missing:
                 break
             if time.monotonic() > deadline:
                 raise RuntimeError('loop not connected: ' + ', '.join(missing))
@@ -731,6 +758,9 @@ class _ProcessesRunner:
             out[node] = {n: parameter_value_to_python(v)
                          for n, v in zip(names, fut.result().values)}
         return out
+
+    def flush(self):
+        pass
 
     def stop(self):
         import rclpy

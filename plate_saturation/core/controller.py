@@ -203,7 +203,15 @@ class SaturationController:
         stiffness = lam2 * (1.0 - g.alpha * w)
         key = (stiffness, g.xi)
         if key != self._cache_key:
-            self._phi = oscillator_transition(stiffness, g.xi, self.dt)
+            try:
+                self._phi = oscillator_transition(stiffness, g.xi, self.dt)
+            except OverflowError:
+                # a feedback so large that alpha*w makes the step's growth overflow:
+                # the state would leave any limit within this sample
+                self.diverged = True
+                self.v = self.dv = 0.0
+                self._cache_key = None
+                return command if math.isfinite(command) else 0.0
             self._cache_key = key
         m00, m01, m10, m11 = self._phi
         v, dv = self.v, self.dv
