@@ -13,7 +13,7 @@ from plate_saturation.core.controller import ControllerGains, SaturationControll
 from plate_saturation.core.sensor import SensorFilter, SensorSettings
 from plate_saturation.graph import create_nodes
 import pytest
-from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterValue
 import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter, parameter_value_to_python
