@@ -4,9 +4,10 @@
 services while the loop runs, and property tests of the controller and actuator."""
 
 import math
+import zlib
 from pathlib import Path
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 import numpy as np
 from plate_saturation.core.actuator import ActuatorDriver, ActuatorSettings
 from plate_saturation.core.controller import ControllerGains, SaturationController
@@ -26,7 +27,10 @@ SETS_PER_NODE = int(__import__('os').environ.get('FUZZ_SETS', '1000'))
 floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=True)
+@example([6.38e8], 1.0, 0.0, 0.0, 'position', False)         # found: exp overflow
+@example([-5.68e304], 1.0, 0.0, 0.0, 'position', False)      # found: alpha*w overflow
+@example([math.nan, math.inf, -math.inf, 1e308], 0.5, 5.0, 0.0, 'velocity', True)
 @given(st.lists(floats, min_size=1, max_size=200),
        st.floats(0.0, 1.0), st.floats(-5.0, 5.0), st.floats(0.0, 2.0),
        st.sampled_from(['position', 'velocity']), st.booleans())
@@ -45,7 +49,7 @@ def test_controller_and_actuator_never_emit_non_finite_or_beyond_the_limit(
         assert math.isfinite(ctrl.v) and math.isfinite(ctrl.dv)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(st.lists(floats, min_size=1, max_size=300))
 def test_sensor_filter_outputs_stay_finite_and_bounded(samples):
     filt = SensorFilter(SensorSettings())
@@ -147,7 +151,7 @@ def test_parameter_fuzzing_through_the_services(running_graph, exe):
         assert future.done(), f'{exe} stopped answering its parameter services'
         return future.result()
     assert client.wait_for_services(timeout_sec=10.0)
-    rng = np.random.default_rng(abs(hash(exe)) % 2 ** 32)
+    rng = np.random.default_rng(zlib.crc32(exe.encode()))   # deterministic per node
     specs = [s for s in node.specs.values()]
     rejected = accepted = 0
     k_before = nodes['plant'].plant.k
@@ -193,7 +197,7 @@ def test_parameter_fuzzing_through_the_services(running_graph, exe):
         # divergence guard turns the controller off when a fuzzed alpha runs away)
         assert _plain(reported) == _plain(node.values)
         for param, result in zip(params, results):
-            if not result.successful and param.name in before:
+            if not result.successful and param.name in before and param.name != 'enabled':
                 assert _plain({'x': node.values[param.name]}) == _plain(
                     {'x': before[param.name]}), (exe, param.name)
         assert node.build(node.values) == node.settings or exe == 'plant'

@@ -204,8 +204,12 @@ class SaturationController:
         key = (stiffness, g.xi)
         if key != self._cache_key:
             try:
+                if not math.isfinite(stiffness):
+                    raise OverflowError('alpha*w overflows')
                 self._phi = oscillator_transition(stiffness, g.xi, self.dt)
-            except OverflowError:
+                if not all(math.isfinite(m) for m in self._phi):
+                    raise OverflowError('transition overflows')
+            except (OverflowError, ValueError):
                 # a feedback so large that alpha*w makes the step's growth overflow:
                 # the state would leave any limit within this sample
                 self.diverged = True
