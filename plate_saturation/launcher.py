@@ -406,12 +406,7 @@ def _component_levels(plant) -> list:
 
 
 def _components(plant) -> list:
-    comps = [float(plant.get('excitation_frequency', 17.9))]
-    for a, f in zip(plant.get('tone_amplitudes', []) or [], plant.get('tone_frequencies', [])
-                    or []):
-        if float(a) > 0:
-            comps.append(float(f))
-    return comps
+    return [f for _, f in _component_levels(plant)]
 
 
 def summarize(out, name, data, params, closed, published, fs, duration, wall_run,

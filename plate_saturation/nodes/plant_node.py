@@ -170,6 +170,7 @@ class PlantNode(SettingsNode):
         self._watchdog = self.create_timer(0.05, self._check_inputs, clock=steady)
         self._pace_timer = None
         self._configure_pacing()
+        self._configure_clock()
         if self.bus is not None:
             self._resume_timer = self.create_timer(2e-4, self._resume, clock=steady)
 
@@ -203,16 +204,20 @@ class PlantNode(SettingsNode):
         damping = (damping + [damping[-1]] * n)[:n]
         model = plate_modal_model(shapes, freqs, damping, patches,
                                   roll=values['excitation_roll'])
-        if values['excitation_frequency'] >= 0.5 * values['sample_rate']:
-            raise ValueError('excitation_frequency must lie below the Nyquist frequency')
-        if max(freqs) >= 0.5 * values['sample_rate']:
+        return self._settings(model, values)
+
+    @staticmethod
+    def _settings(model, values):
+        """PlantSettings for a modal model: the checks both structures share."""
+        if max(model.frequencies_hz) >= 0.5 * values['sample_rate']:
             raise ValueError('mode frequencies must lie below the Nyquist frequency; '
                              'lower modes or raise sample_rate')
-        excitation = self._excitation(values)
-        return PlantSettings(model, excitation, dict(values))
+        return PlantSettings(model, PlantNode._excitation(values), dict(values))
 
     @staticmethod
     def _excitation(values):
+        if values['excitation_frequency'] >= 0.5 * values['sample_rate']:
+            raise ValueError('excitation_frequency must lie below the Nyquist frequency')
         amps, freqs = values['tone_amplitudes'], values['tone_frequencies']
         if len(amps) != len(freqs):
             raise ValueError('tone_amplitudes and tone_frequencies need the same length')
@@ -231,11 +236,7 @@ class PlantNode(SettingsNode):
         model = beam_modal_model(values['modes'], values['mode_frequencies'],
                                  values['damping_ratios'], values['shaker_moving_mass'],
                                  values['terfenol_coefficient'], values['cubic_stiffness'])
-        if max(model.frequencies_hz) >= 0.5 * values['sample_rate']:
-            raise ValueError('mode frequencies must lie below the Nyquist frequency')
-        if values['excitation_frequency'] >= 0.5 * values['sample_rate']:
-            raise ValueError('excitation_frequency must lie below the Nyquist frequency')
-        return PlantSettings(model, self._excitation(values), dict(values))
+        return self._settings(model, values)
 
     def apply(self, settings, changed):
         self.settings = settings
@@ -258,8 +259,15 @@ class PlantNode(SettingsNode):
                 plant.set_excitation(settings.excitation)
         if 'real_time_factor' in changed:
             self._configure_pacing()
+        if 'clock_period' in changed:
+            self._configure_clock()
         if 'autostart' in changed and self.values['autostart']:
             self._connected_wall = None
+
+    def _configure_clock(self):
+        """Samples between /clock messages, from clock_period (1 = every sample)."""
+        period = self.values['clock_period']
+        self._clock_decim = max(1, int(round(period * self.sample_rate))) if period > 0 else 1
 
     def _configure_pacing(self):
         if self._pace_timer is not None:
@@ -318,9 +326,7 @@ class PlantNode(SettingsNode):
     def _publish_sample(self):
         plant = self.plant
         k = plant.k
-        period = self.values['clock_period']
-        decim = max(1, int(round(period * self.sample_rate))) if period > 0 else 1
-        if k % decim == 0:
+        if k % self._clock_decim == 0:
             msg = ClockMsg()
             ns = int(round(k * 1e9 / self.sample_rate))
             msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
