@@ -26,11 +26,17 @@ import sys
 __all__ = ['main']
 
 
+def _cmd_inject(args) -> int:
+    from .faults import inject_main
+    return inject_main(args.rest)
+
+
 def _cmd_run(args) -> int:
     from .launcher import run_experiment
     summary = run_experiment(args.experiment, out=args.out, duration=args.duration,
                              sets=args.set, processes=args.processes, storage=args.storage,
-                             realtime=args.realtime, plot=not args.no_plot)
+                             realtime=args.realtime, plot=not args.no_plot,
+                             respawn=args.respawn)
     r = summary.get('reduction_db')
     print(json.dumps({k: summary[k] for k in (
         'experiment', 'complete', 'uncontrolled_amplitude', 'controlled_amplitude',
@@ -69,6 +75,15 @@ def _cmd_bag(args) -> int:
             print(json.dumps(info, indent=2))
             return 0
         print(f'bag:      {info["path"]} ({info["storage"]}, format v{info["version"]})')
+        if info['truncated']:
+            print('state:    TRUNCATED (truncated: true)')
+            for reason in info['truncation']:
+                print(f'  - {reason}')
+            if info.get('error'):
+                print(f'  - rosbags cannot open it ({info["error"]}); below is what the '
+                      'storage file holds (bag reindex rebuilds it)')
+        else:
+            print('state:    complete (truncated: false)')
         print(f'duration: {info["duration_s"]:.3f} s from {info["start_s"]:.3f} s')
         print(f'messages: {info["message_count"]}')
         width = max(len(t) for t in info['topics']) if info['topics'] else 10
@@ -77,6 +92,19 @@ def _cmd_bag(args) -> int:
             print(f'  {topic:<{width}}  {t["count"]:>9}  {t["type"]}  '
                   f'{qos.get("reliability", "")} {qos.get("history", "")}'
                   f'({qos.get("depth", "")})')
+        file_counts = info.get('file_counts')
+        if file_counts:
+            print('in the storage file:')
+            for topic, n in sorted(file_counts.items()):
+                print(f'  {topic:<{width}}  {n:>9}')
+        gaps = info.get('gaps', [])
+        print(f'gaps: {len(gaps)}')
+        for g in gaps:
+            end = 'end of recording' if g.get('end_s') is None else f'{g["end_s"]:.4f} s'
+            missing = g.get('missing_samples')
+            missing = '' if missing is None else f', {missing} samples missing'
+            print(f'  {g["topic"]}: t = {g["start_s"]:.4f} s .. {end}{missing} '
+                  f'({g.get("cause", "")}, silent {g.get("silent_wall_s", "?")} s wall)')
         start = info.get('parameters_at_start')
         if start:
             print('parameters at start (params.yaml):')
@@ -89,6 +117,17 @@ def _cmd_bag(args) -> int:
         for e in changes:
             text = ', '.join(f'{k}={v}' for k, v in e['values'].items())
             print(f'  t = {e["t"]:9.4f} s  {e["node"]}: {text}')
+        return 0
+    if args.bag_cmd == 'reindex':
+        result = bagtools.reindex(args.path, backup=not args.no_backup)
+        if args.json:
+            print(json.dumps(result, indent=2))
+            return 0
+        print(f'reindexed {result["path"]}')
+        for reason in result['before']:
+            print(f'  was: {reason}')
+        for topic, n in sorted(result['topics'].items()):
+            print(f'  {topic}  {n}')
         return 0
     if args.bag_cmd == 'export':
         for path in bagtools.export_csv(args.path, args.csv):
@@ -142,6 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
                    help='override a parameter (YAML value: 1.0 is a double, 1 an integer)')
     p.add_argument('--processes', action='store_true', help='one process per node')
+    p.add_argument('--respawn', action='store_true',
+                   help='with --processes: start a node that dies again (the plant holds '
+                   'its input meanwhile); summary.json lists the faults')
     p.add_argument('--realtime', action='store_true', help='pace at wall-clock time')
     p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     p.add_argument('--no-plot', action='store_true')
@@ -152,6 +194,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('ros_args', nargs=argparse.REMAINDER)
     p.set_defaults(func=_cmd_node)
 
+    p = sub.add_parser('inject', help='publish bad samples (NaN, inf, 1e6) into a running '
+                       'graph, for fault tests', add_help=False)
+    p.add_argument('rest', nargs=argparse.REMAINDER)
+    p.set_defaults(func=_cmd_inject)
+
     p = sub.add_parser('bag', help='record, inspect, export and plot rosbag2 bags')
     bag = p.add_subparsers(dest='bag_cmd', required=True)
     b = bag.add_parser('record', help='record topics (plate-saturation bag record -h)',
@@ -160,8 +207,15 @@ def build_parser() -> argparse.ArgumentParser:
     b = bag.add_parser('play', help='republish a bag with /clock (bag play -h)',
                        add_help=False)
     b.add_argument('rest', nargs=argparse.REMAINDER)
-    b = bag.add_parser('info', help='topics, types, counts, duration')
+    b = bag.add_parser('info', help='topics, types, counts, duration, complete or '
+                       'truncated, recording gaps')
     b.add_argument('path')
+    b.add_argument('--json', action='store_true')
+    b = bag.add_parser('reindex', help='rebuild a bag its recorder did not close '
+                       '(killed): storage file and metadata.yaml')
+    b.add_argument('path')
+    b.add_argument('--no-backup', action='store_true',
+                   help='do not keep the old files as *.orig')
     b.add_argument('--json', action='store_true')
     b = bag.add_parser('export', help='one CSV per Float64 topic')
     b.add_argument('path')

@@ -78,28 +78,56 @@ def graph_specs(params: dict) -> list:
     producer has no instance in the same namespace reads that input from the
     root namespace (``sensor/feedback:=/sensor/feedback``): that is how two
     controllers in ``/mode1`` and ``/mode2`` share one strain gage.
+
+    A node's entry may also list explicit remappings, ``FROM:=TO`` strings under
+    ``remappings`` next to its parameters (read here, not declared by the node;
+    rcl's parameter files have no other place for them)::
+
+        frequency_estimator:
+          ros__parameters:
+            remappings: ['sensor/feedback:=plant/base_acceleration']
+            hysteresis: 0.5
+
+    They come first, in the given order, and an explicitly remapped input is not
+    redirected to the root namespace.
     """
     specs = {}
-    for key in params:
+    for key, entry in params.items():
         if key == '/**':
             continue
         parts = key.strip('/').split('/')
         if parts[-1] in EXECUTABLES:
             ns = '/' + '/'.join(parts[:-1])
-            specs[(parts[-1], ns)] = None
+            specs[(parts[-1], ns)] = _explicit_remaps(key, entry)
     for exe in EXECUTABLES:
         if not any(e == exe for e, _ in specs):
-            specs[(exe, '/')] = None
+            specs[(exe, '/')] = ()
     out = []
-    for exe, ns in specs:
-        remaps = []
+    for (exe, ns), explicit in specs.items():
+        remaps = list(explicit)
+        mapped = {r.split(':=')[0] for r in explicit}
         if ns != '/':
             for topic, producer in INPUTS[exe].items():
-                if (producer, ns) not in specs:
+                if (producer, ns) not in specs and topic not in mapped:
                     remaps.append(f'{topic}:=/{topic}')
         out.append(NodeSpec(exe, ns, tuple(remaps)))
     order = list(EXECUTABLES)
     return sorted(out, key=lambda s: (order.index(s.exe), s.namespace))
+
+
+def _explicit_remaps(key: str, entry) -> tuple:
+    """The ``remappings`` list of one node entry, checked (``FROM:=TO`` strings)."""
+    params = (entry or {}).get('ros__parameters', {}) if isinstance(entry, dict) else {}
+    remaps = params.get('remappings', ())
+    if isinstance(remaps, str):
+        remaps = [remaps]
+    out = []
+    for remap in remaps or ():
+        src, sep, dst = str(remap).partition(':=')
+        if not (sep and src.strip() and dst.strip()) or ':=' in dst:
+            raise ValueError(f'{key}: remappings entries must read FROM:=TO, got {remap!r}')
+        out.append(f'{src.strip()}:={dst.strip()}')
+    return tuple(out)
 
 
 OUTPUTS = {

@@ -46,6 +46,7 @@ __all__ = ['find_config', 'merged_parameters', 'run_experiment', 'isolate_enviro
 
 
 _DOMAIN_LOCK = None
+FASTDDS_PROFILE = Path(__file__).resolve().parent / 'fastdds_profile.xml'
 
 
 def _claim_domain() -> int:
@@ -77,9 +78,14 @@ def isolate_environment(env=None) -> dict:
     this machine holds (an flock'ed file per domain in the temp directory),
     so two runs started at once never meet. Export either variable yourself to
     join a real multi-machine rig or to tune a run from another terminal.
+
+    It also points ``FASTDDS_DEFAULT_PROFILES_FILE`` at the package's
+    participant profile (a 2 s discovery lease, so a killed node's readers
+    are dropped in about 2 s instead of 20 s), unless one is set.
     """
     env = os.environ if env is None else env
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('FASTDDS_DEFAULT_PROFILES_FILE', str(FASTDDS_PROFILE))
     if 'ROS_DOMAIN_ID' not in env:
         env['ROS_DOMAIN_ID'] = str(_claim_domain())
     return env
@@ -222,8 +228,14 @@ def _log(*args):
 
 def run_experiment(experiment='mode1', out=None, duration=None, sets=(), processes=False,
                    storage='mcap', realtime=False, plot=True, log=_log,
-                   intra_process=True) -> dict:
-    """Run an experiment end to end; return the summary (also in out/summary.json)."""
+                   intra_process=True, respawn=False) -> dict:
+    """Run an experiment end to end; return the summary (also in out/summary.json).
+
+    With ``processes`` and ``respawn``, a node process other than the plant
+    that dies is started again (as ``respawn=True`` does in ROS 2 launch);
+    the plant holds its input meanwhile, and ``summary['faults']`` says when
+    each node died, came back and when the loop resumed.
+    """
     isolate_environment()
     config = find_config(experiment)
     name = Path(config).stem
@@ -261,7 +273,8 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     tapped = () if processes or not intra_process else sorted(
         set(sample_topics) | set(event_topics))
     if processes:
-        runner = _ProcessesRunner(params_file, env, log, specs)
+        runner = _ProcessesRunner(params_file, env, log, specs, respawn=respawn,
+                                  pid_file=out / 'processes.json')
     else:
         runner = _ComposedRunner(params_file, env, log, intra_process=intra_process,
                                  specs=specs)
@@ -330,21 +343,29 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     params = runner.parameters()
     published = runner.published()
     log(f'loop finished after {wall_run:.1f} s wall; closing the bag')
+    faults = runner.faults()
     if not published and not interrupted:
         # separate processes: every loop topic carries one message per sample
         steps = int(round(run_duration * fs))
         published = {t: steps for t in sample_topics}
+        if faults or runner.watch.outages or runner.watch.drops:
+            # a node that died took its count with it: only the plant's are known
+            published = {t: n for t, n in published.items() if t.startswith('/plant/')}
+            runner.spin(1.0)
     expect = dict(published)
     # the publishers stay alive until the recorder has everything: a reliable writer
     # destroyed before its reader acknowledged drops what is still in flight
     runner.flush()
     try:
-        closed = recorder.finish(expect, timeout=10.0 if interrupted else 120.0,
+        troubled = interrupted or faults or runner.watch.drops
+        closed = recorder.finish(expect, timeout=60.0 if troubled else 120.0,
                                  idle=runner.spin)
     finally:
         runner.stop()
     summary = summarize(out, name, data, params, closed, published, fs, run_duration,
                         wall_run, interrupted, controllers)
+    summary.update(health(runner.watch, faults))
+    summary['recorder_gaps'] = _recorded_gaps(out / 'bag')
     (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=_json_default))
     if plot:
         _plot(out, name, summary, controllers)
@@ -452,8 +473,11 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
             amps['critical_mg'] = level * ctl / u
         per[key] = dict(amps, frequency_hz=f_target)
     first = per[sorted(per)[0]] if per else {}
+    # fewer recorded than published: lost data, the run is incomplete; more: messages
+    # from outside the graph (a fault injector, a second publisher), reported apart
     count_mismatch = {t: {'published': n, 'recorded': topics.get(t, 0)}
-                      for t, n in published.items() if topics.get(t, 0) != n}
+                      for t, n in published.items() if topics.get(t, 0) < n}
+    foreign = {t: topics[t] - n for t, n in published.items() if topics.get(t, 0) > n}
     summary = {
         'experiment': name,
         'complete': not interrupted and not count_mismatch,
@@ -491,6 +515,7 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
         'topics': topics,
         'published': published,
         'count_mismatch': count_mismatch,
+        'foreign_messages': foreign,
         'wall_time_s': wall_run,
         'real_time_factor_achieved': (sim_duration / wall_run) if wall_run > 0 else None,
         'steps_per_second': (sim_duration * fs / wall_run) if wall_run > 0 else None,
@@ -499,7 +524,81 @@ def summarize(out, name, data, params, closed, published, fs, duration, wall_run
         'storage': info['storage'],
         'ros_domain_id': int(os.environ.get('ROS_DOMAIN_ID', '0')),
     })
+    # adaptive control (thesis ch. 6): steady state vs in and out of tune, detuning
+    from .tracking import tracking_summary
+    try:
+        summary['tracking'] = tracking_summary(bag, data, controllers)
+    except (ValueError, KeyError, IndexError) as exc:
+        summary['tracking'] = {'error': str(exc)}
+    tracked = summary['tracking'] or {}
+    if 'suppression_db' in tracked and _node_params(data, 'plant').get(
+            'excitation_sweep_frequency', 0.0):
+        # a sweeping shaker: the lock-in above used the starting frequency at the end
+        summary.update(controlled_amplitude=tracked['controlled_amplitude'],
+                       reduction_db=tracked['suppression_db'])
     return summary
+
+
+LOOP_INPUTS = {'sensor_filter': 'plant/gage_voltage', 'frequency_estimator': 'sensor/feedback',
+               'saturation_controller': 'sensor/feedback',
+               'actuator_driver': 'controller/command'}
+"""The per-sample input of each non-plant node (the one that carries the loop)."""
+
+
+def _recorded_gaps(bag) -> list:
+    """The gaps the recorder noted in the bag's metadata (``plate_saturation.gaps``)."""
+    from .bagwriter import GAPS_KEY
+    try:
+        import yaml
+        meta = yaml.safe_load((Path(bag) / 'metadata.yaml').read_text())
+        custom = meta['rosbag2_bagfile_information'].get('custom_data') or {}
+        return json.loads(custom.get(GAPS_KEY, '[]'))
+    except (OSError, KeyError, TypeError, ValueError):
+        return []
+
+
+def health(watch, faults=()) -> dict:
+    """summary.json's account of what went wrong during a run.
+
+    ``diverged``: each controller runaway (thesis Fig. 3.2h) the controllers
+    logged, with its simulated time; ``outages``: each time the plant lost an
+    actuator input and held it, with the simulated span and how many samples
+    it ran on its own; ``faults``: node processes that died and were
+    respawned (``--respawn``), with wall times relative to the death (respawn,
+    parameter service answering, first input sample, loop resumed) and the
+    delays from the node's return and from its first sample to the loop's;
+    ``log``: WARN/ERROR counts per node and the messages (see
+    :class:`~plate_saturation.monitoring.LogWatch`).
+    """
+    outages = [dict((k, v) for k, v in o.items() if not k.endswith('_wall'))
+               for o in watch.outages]
+    out_faults = []
+    for fault in faults:
+        died = fault['died_wall']
+        item = {'node': fault['node'], 'exit_code': fault['exit_code'],
+                'respawned_after_s': fault['respawned_wall'] - died}
+        if fault.get('ready_wall') is not None:
+            item['back_after_s'] = fault['ready_wall'] - died
+        # the restarted node's first sample on its loop input (its subscription matched)
+        loop_input = LOOP_INPUTS.get(fault['node'].rsplit('/', 1)[-1], '')
+        first = [w for n, topic, w in getattr(watch, 'first_samples', ())
+                 if n == '/' + fault['node'].lstrip('/') and w > died
+                 and topic.endswith(loop_input)]
+        if first:
+            item['first_sample_after_s'] = first[0] - died
+        resumed = [o['resumed_wall'] for o in watch.outages
+                   if o.get('resumed_wall', 0.0) > died]
+        if resumed:
+            item['loop_resumed_after_s'] = resumed[0] - died
+            if fault.get('ready_wall') is not None:
+                item['resume_delay_s'] = resumed[0] - fault['ready_wall']
+            if first:
+                item['resume_after_first_sample_s'] = resumed[0] - first[0]
+        out_faults.append(item)
+    for fault in faults:
+        fault.pop('probe', None)
+    return {'diverged': list(watch.diverged), 'outages': outages, 'faults': out_faults,
+            'log': watch.summary()}
 
 
 def _plot(out, name, summary, controllers):
@@ -507,7 +606,8 @@ def _plot(out, name, summary, controllers):
     from .report import plot_run
     from .bagtools import bag_info
     wanted = [t for t in bag_info(out / 'bag')['topics']
-              if t.endswith(('sensor/strain', 'controller/state', 'actuator/voltage'))]
+              if t.endswith(('sensor/strain', 'controller/state', 'actuator/voltage',
+                             'plant/tip_acceleration'))]
     series = read_float64(out / 'bag', topics=wanted)
     first = controllers[sorted(controllers)[0]] if controllers else {}
     marks = [m for m in (float(first.get('enable_at', -1)),
@@ -552,6 +652,10 @@ class _ComposedRunner:
         self.executor = EventsExecutor(context=self.context)
         for node in self.nodes.values():
             self.executor.add_node(node)
+        from .monitoring import LogWatch
+        self.monitor = rclpy.create_node('run_monitor', context=self.context)
+        self.watch = LogWatch(self.monitor)
+        self.executor.add_node(self.monitor)
         self.plant = self.nodes['plant']
         from rclpy.task import Future
         self._never = Future()
@@ -604,6 +708,9 @@ class _ComposedRunner:
     def published(self):
         return {p.topic: p.count for p in self._publishers()}
 
+    def faults(self):
+        return []
+
     def parameters(self):
         out = {}
         for node in self.nodes.values():
@@ -622,7 +729,7 @@ class _ComposedRunner:
     def stop(self):
         import rclpy
         self.flush()
-        for node in self.nodes.values():
+        for node in list(self.nodes.values()) + [self.monitor]:
             self.executor.remove_node(node)
             node.destroy_node()
         self.nodes = {}
@@ -632,13 +739,26 @@ class _ComposedRunner:
 class _ProcessesRunner:
     """One process per node (``plate-saturation node EXE``), watched from here."""
 
-    def __init__(self, params_file, env, log, specs):
+    MAX_RESPAWNS = 10
+
+    def __init__(self, params_file, env, log, specs, respawn=False, pid_file=None):
         self.params_file = params_file
         self.env = env
         self.log = log
         self.specs = specs
+        self.respawn = respawn
+        self.pid_file = pid_file
         self.procs = {}
+        self.cmds = {}
         self._published = {}
+        self._faults = []
+
+    def _spawn(self, key):
+        self.procs[key] = subprocess.Popen(self.cmds[key], env=self.env,
+                                           start_new_session=True)
+        if self.pid_file is not None:
+            self.pid_file.write_text(json.dumps(
+                {k: p.pid for k, p in self.procs.items()}, indent=2))
 
     def start(self):
         import rclpy
@@ -650,12 +770,14 @@ class _ProcessesRunner:
                 cmd += ['-r', f'__ns:={spec.namespace}']
             for remap in spec.remaps:
                 cmd += ['-r', remap]
-            self.procs[spec.key] = subprocess.Popen(cmd, env=self.env,
-                                                    start_new_session=True)
+            self.cmds[spec.key] = cmd
+            self._spawn(spec.key)
         self.context = rclpy.Context()
         rclpy.init(context=self.context,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.monitor = rclpy.create_node('run_monitor', context=self.context)
+        from .monitoring import LogWatch
+        self.watch = LogWatch(self.monitor)
         self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.monitor)
         from rclpy.task import Future
@@ -686,10 +808,41 @@ class _ProcessesRunner:
 
     def spin(self, seconds):
         self.executor.spin_until_future_complete(self._never, timeout_sec=seconds)
-        for exe, proc in self.procs.items():
+        for key, proc in list(self.procs.items()):
             code = proc.poll()
-            if code not in (None, 0) and exe != 'plant':
-                raise RuntimeError(f'node {exe} exited with status {code}')
+            if code in (None, 0) or key == 'plant':
+                continue
+            restarts = sum(1 for f in self._faults if f['node'] == key)
+            if not self.respawn or restarts >= self.MAX_RESPAWNS or self.done():
+                raise RuntimeError(f'node {key} exited with status {code}')
+            died = time.monotonic()
+            self._spawn(key)
+            self.log(f'node {key} (pid {proc.pid}) exited with status {code}: respawned as '
+                     f'pid {self.procs[key].pid}')
+            self._faults.append({'node': key, 'exit_code': code, 'died_wall': died,
+                                 'respawned_wall': time.monotonic(), 'ready_wall': None,
+                                 'probe': None})
+        for fault in self._faults:
+            if fault['ready_wall'] is None:
+                self._probe(fault)
+
+    def _probe(self, fault):
+        """A respawned node is back once its parameter service answers (the dead
+        one's endpoints linger in discovery for a while and answer nothing)."""
+        from rcl_interfaces.srv import ListParameters
+        probe = fault['probe']
+        now = time.monotonic()
+        if probe is not None and probe[1].done():
+            fault['ready_wall'] = now
+            self.monitor.destroy_client(probe[0])
+            return
+        if probe is None or now - probe[2] > 0.5:
+            client = probe[0] if probe else self.monitor.create_client(
+                ListParameters, f'/{fault["node"]}/list_parameters')
+            fault['probe'] = (client, client.call_async(ListParameters.Request(depth=1)), now)
+
+    def faults(self):
+        return list(self._faults)
 
     def wait_matched(self, deadline, recorder=True):
         # every loop topic: its publisher, each of its graph subscribers and, when

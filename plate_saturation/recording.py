@@ -25,23 +25,71 @@ recorder keeps a sample clock: with a known ``sample_rate``, the n-th message
 of a per-sample topic is stamped ``anchor + n/sample_rate``, ``/clock`` with
 its own value, and every other message with the latest sample time -- the
 time of the sample that caused it.
+
+Faults. The bag is written by :class:`~plate_saturation.bagwriter.CheckpointWriter`:
+every ``flush_interval`` wall seconds the data so far reaches the file as a
+complete bag (MCAP summary and footer, or an sqlite3 commit) with a
+provisional ``metadata.yaml`` (``custom_data`` ``plate_saturation.state:
+recording``), so a recorder killed with SIGKILL leaves a bag every reader
+opens, up to the last checkpoint, and ``plate-saturation bag info`` calls it
+truncated.
+
+Gaps. When a node of the loop dies and comes back (kill -9 and a respawn), the
+plant runs on with its input held and the samples the dead node would have
+answered never exist: the sample count of its topics, and of the topics
+downstream of it, falls behind simulated time. The recorder notices at the
+first sample after ``gap_timeout`` wall seconds of silence: if some per-sample
+topic got a new publisher or lost one shortly before or during the silence
+(``matched`` events) and the plant's ``/clock`` has run ahead of the count by
+more than :data:`GAP_TOLERANCE`, the topic is re-anchored so that this sample
+is stamped with the plant's time (held briefly while the restarted node
+catches up on its input backlog: the anchor is the latest every held sample
+allows, since none arrives before the plant's ``/clock`` reached it). The gap is logged,
+written as JSON on ``/recorder/events`` (``std_msgs/msg/String``, stamped in
+simulated time; the topic exists only if something happened) and kept in
+``custom_data`` ``plate_saturation.gaps``. Nothing is dropped.
+The plant's own topics are the clock and never gap, and a silence without a
+restart is the recorder's own backlog (reliable KEEP_ALL delivers every
+sample): the count stands. Tapped topics (a composed graph, one process) have
+no gaps to note.
 """
 
 import json
+import math
 import os
 from pathlib import Path
 import signal
 import struct
 import sys
+import time
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
 
-__all__ = ['BagRecorder', 'qos_to_rosbags', 'record_main']
+__all__ = ['BagRecorder', 'EVENTS_TOPIC', 'qos_to_rosbags', 'record_main']
 
 TYPESTORE_NAME = 'ROS2_KILTED'
+EVENTS_TOPIC = '/recorder/events'
+TAP_BACKLOG_FRAMES = 64
+"""Tap frames (4096 samples each) the recorder holds before the graph has to wait."""
+CLOCK_NODE = 'plant'
+"""The node that owns simulated time: it publishes every sample, so its topics
+cannot have gaps (a silence there is the recorder's own backlog)."""
+GAP_TOLERANCE = 0.05
+"""Seconds of samples a re-anchoring must move a topic by before it is a gap:
+less is jitter of the recorder's sample-time reference, and the count stands."""
+RESTART_MARGIN = 5.0
+"""Wall seconds before a silence within which a publisher restart still explains it."""
+UPSTREAM = {'sensor_filter': set(), 'frequency_estimator': {'sensor_filter'},
+            'saturation_controller': {'sensor_filter'},
+            'actuator_driver': {'sensor_filter', 'saturation_controller'}}
+"""Nodes whose death stops a node's per-sample output (its inputs, recursively)."""
+SETTLE_TIME = 0.5
+"""Wall seconds a re-anchoring topic must keep pace before its held samples go out."""
+SETTLE_LIMIT = 5.0
+"""Longest settling window, wall seconds."""
 _CLOCK = struct.Struct('<4xiI')
 _FLOAT64 = struct.Struct('<4sd')
 _HEADER = b'\x00\x01\x00\x00'
@@ -167,19 +215,28 @@ class BagRecorder(Node):
         when known (``plate-saturation run`` starts the plant at 0 after the
         recorder is ready); otherwise each topic is anchored at the latest
         sample time when its first message arrives.
+    flush_interval : float
+        Wall seconds between checkpoints of the bag (0: only at close).
+    gap_timeout : float
+        Wall seconds of silence on a per-sample topic, while simulated time
+        runs on, that make a gap.
+    on_event : callable, optional
+        Called with each recorder event (a dict: ``silent``, ``late``,
+        ``gap``).
     """
 
     def __init__(self, out, topics=None, storage='mcap', sample_rate=None,
-                 sample_topics=(), exclude=('/rosout',), start_time=None, **kwargs):
+                 sample_topics=(), exclude=('/rosout',), start_time=None,
+                 flush_interval=1.0, gap_timeout=0.5, on_event=None, **kwargs):
         super().__init__('bag_recorder', **kwargs)
-        from rosbags.rosbag2 import StoragePlugin, Writer
+        from .bagwriter import CheckpointWriter
         self.typestore = _typestore()
-        plugin = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}[storage]
         self.path = Path(out)
-        self.writer = Writer(self.path, version=9, storage_plugin=plugin)
+        self.writer = CheckpointWriter(self.path, storage=storage,
+                                       flush_interval=flush_interval)
         self.writer.open()
         self.wanted = None if topics is None else set(topics)
-        self.exclude = set(exclude)
+        self.exclude = set(exclude) | {EVENTS_TOPIC}
         self._tapped = {}
         self.sample_rate = sample_rate
         self.sample_topics = set(sample_topics)
@@ -188,15 +245,34 @@ class BagRecorder(Node):
         self._subs = []
         self._index = {}
         self._anchor = {}
+        self._origin = {}
         self._dds_now = [0]
         self._tap_now = [0]
         self.start_ns = None if start_time is None else int(round(start_time * 1e9))
+        self.gap_timeout = float(gap_timeout)
+        self.on_event = on_event
+        self.gaps = []
+        self.events = []
+        self._last_wall = {}
+        self._settling = {}
+        self._sim_clock = [-1, 0]        # latest /clock stamp, its last step (ns)
+        self._seen = {}
+        self._matched = {}
+        self._events_conn = None
+        self._clocked = set()            # topics of the plant itself: no gaps by design
+        self._publisher = {}             # topic -> name of the node publishing it
         self.closed = False
         self.discover()
-        self.create_timer(0.1, self.discover)
+        self.create_timer(0.1, self._tick)
+
+    def _tick(self) -> None:
+        self.discover()
+        self._settle_due()
+        self.writer.maybe_checkpoint()
 
     def discover(self) -> None:
         """Subscribe to newly appeared topics (rosbag2's discovery loop)."""
+        from rclpy.event_handler import SubscriptionEventCallbacks
         for name, types in self.get_topic_names_and_types():
             if name in self.connections or name in self.exclude:
                 continue
@@ -209,6 +285,10 @@ class BagRecorder(Node):
                 continue
             infos = self.get_publishers_info_by_topic(name)
             offered = [i.qos_profile for i in infos]
+            if infos and all(i.node_name == CLOCK_NODE for i in infos):
+                self._clocked.add(name)
+            if infos:
+                self._publisher[name] = infos[0].node_name
             if not offered:
                 continue
             conn = self.writer.add_connection(
@@ -216,14 +296,34 @@ class BagRecorder(Node):
                 offered_qos_profiles=[qos_to_rosbags(q) for q in offered])
             self.connections[name] = conn
             self.counts[name] = 0
+            # publishers coming and going matter for the per-sample topics (gaps)
+            events = SubscriptionEventCallbacks(
+                matched=self._on_matched(name) if name in self.sample_topics else None)
             self._subs.append(self.create_subscription(
                 get_message(msgtype), name, self._callback(name, conn),
-                _subscriber_qos(offered), raw=True))
+                _subscriber_qos(offered), raw=True, event_callbacks=events))
 
     @property
     def subscribed(self):
         """Topics being recorded."""
         return sorted(n for n, c in self.connections.items() if c is not None)
+
+    def _on_matched(self, name):
+        def on_matched(info):
+            # a restarted node is a new writer: matched at once. The writer of a
+            # process killed with SIGKILL leaves only when its DDS lease expires.
+            state = self._matched.setdefault(name, {'total': 0, 'new_wall': None,
+                                                    'left_wall': None})
+            if info.total_count_change > 0 and state['total'] > 0:
+                state['new_wall'] = time.monotonic()
+                self.get_logger().info(f'{name}: a new publisher appeared '
+                                       f'({info.current_count} now)')
+            elif info.current_count_change < 0:
+                state['left_wall'] = time.monotonic()
+                self.get_logger().info(f'{name}: a publisher left '
+                                       f'({info.current_count} now)')
+            state['total'] = info.total_count
+        return on_matched
 
     def _callback(self, name, conn, tapped=False):
         write = self.writer.write
@@ -243,24 +343,52 @@ class BagRecorder(Node):
                 counts[name] += 1
             return on_event
         if name == '/clock':
+            clock = self._sim_clock
+
             def on_clock(raw):
                 sec, nsec = _CLOCK.unpack_from(raw)
                 stamp = sec * 1_000_000_000 + nsec
                 if stamp > now[0]:
                     now[0] = stamp
+                if stamp > clock[0]:
+                    clock[1] = stamp - clock[0]
+                    clock[0] = stamp
                 write(conn, stamp, raw)
                 counts[name] += 1
             return on_clock
         if self.sample_rate and name in self.sample_topics:
             period_ns = 1e9 / self.sample_rate
             self._index[name] = 0
+            index = self._index
+            anchor = self._anchor
+            last_wall = self._last_wall
+            watch = not tapped and self.gap_timeout > 0.0
+            monotonic = time.monotonic
+
+            settling = self._settling
 
             def on_sample(raw):
-                n = self._index[name]
+                n = index[name]
                 if n == 0:
-                    self._anchor[name] = now[0] if self.start_ns is None else self.start_ns
-                stamp = self._anchor[name] + int(round(n * period_ns))
-                self._index[name] = n + 1
+                    anchor[name] = self._first_anchor(name, now[0], tapped)
+                    self._origin[name] = anchor[name]
+                if watch:
+                    wall = monotonic()
+                    if settling and name in settling:
+                        self._hold(name, n, raw, wall)
+                        last_wall[name] = wall
+                        index[name] = n + 1
+                        counts[name] += 1
+                        return
+                    if n and wall - last_wall[name] > self.gap_timeout \
+                            and self._after_silence(name, n, raw, last_wall[name], wall):
+                        last_wall[name] = wall
+                        index[name] = n + 1
+                        counts[name] += 1
+                        return
+                    last_wall[name] = wall
+                stamp = anchor[name] + int(round(n * period_ns))
+                index[name] = n + 1
                 if stamp > now[0]:
                     now[0] = stamp
                 write(conn, stamp, raw)
@@ -272,6 +400,150 @@ class BagRecorder(Node):
             write(conn, stamp, raw)
             counts[name] += 1
         return on_message
+
+    def _first_anchor(self, name, now, tapped):
+        """Stamp of a per-sample topic's first message."""
+        if self.start_ns is None:
+            return now
+        if tapped or now - self.start_ns < 1_000_000_000:
+            return self.start_ns
+        # a publisher that appeared (or came back) long after the start: its first
+        # sample is the current one, on the sample grid of the start time
+        period = 1e9 / self.sample_rate
+        grid = self.start_ns + int(round(round((now - self.start_ns) / period) * period))
+        self.get_logger().info(f'{name}: first sample at t = {grid * 1e-9:.4f} s, '
+                               'after the start of the recording')
+        return grid
+
+    def _stamp_of(self, name, n):
+        return self._anchor[name] + int(round(n * 1e9 / self.sample_rate))
+
+    def _restarted_since(self, wall: float, name: str) -> bool:
+        """True if the node publishing ``name``, or one upstream of it in the loop,
+        got a new publisher or lost one after ``wall``: it died (or came back), so
+        samples can be missing. Without that, a silence is the recorder's own
+        backlog (reliable KEEP_ALL delivers every sample) and the count stands.
+        A node not in :data:`UPSTREAM` counts any restart."""
+        node = self._publisher.get(name)
+        suspects = None if node not in UPSTREAM else {node} | UPSTREAM[node]
+        for topic, state in self._matched.items():
+            if suspects is not None and self._publisher.get(topic) not in suspects:
+                continue
+            if max(state['new_wall'] or -math.inf, state['left_wall'] or -math.inf) >= wall:
+                return True
+        return False
+
+    def _after_silence(self, name, n, raw, silent_from, wall) -> bool:
+        """The first sample of ``name`` after ``gap_timeout`` wall seconds without one.
+
+        If a node restarted meanwhile and the plant's ``/clock`` has run past
+        the sample count by more than :data:`GAP_TOLERANCE`, samples are
+        missing: the sample is held (True) and a settling window starts
+        (:meth:`_hold`). The plant's own topics are the clock and never gap.
+        """
+        if name in self._clocked or name.startswith('/plant/'):
+            return False
+        clock = self._sim_clock[0]
+        if clock < 0 or not self._restarted_since(silent_from - RESTART_MARGIN, name):
+            return False
+        period = 1e9 / self.sample_rate
+        lower = self._anchor[name]
+        best = self._grid(name, clock) - int(round(n * period))
+        if best - lower < GAP_TOLERANCE * 1e9:
+            return False
+        self._settling[name] = {'first': n, 'rows': [(n, raw)], 'lower': lower,
+                                'best': best, 'since_wall': silent_from,
+                                'until': wall + SETTLE_TIME, 'limit': wall + SETTLE_LIMIT}
+        return True
+
+    def _hold(self, name, n, raw, wall) -> None:
+        """A sample of a topic re-anchoring after a gap: held until it keeps pace.
+
+        A restarted node starts on its input's backlog (its subscription
+        matched before it spun) and catches up, so its first samples arrive
+        later than their time. No sample can arrive before the plant's
+        ``/clock`` reached it, so the anchor is the latest every held sample
+        allows, min(clock_i - n_i / rate); the window ends once that bound
+        has not moved by more than 1.5 samples for :data:`SETTLE_TIME` wall
+        seconds (:data:`SETTLE_LIMIT` at most).
+        """
+        held = self._settling[name]
+        held['rows'].append((n, raw))
+        clock = self._sim_clock[0]
+        period = 1e9 / self.sample_rate
+        candidate = self._grid(name, clock) - int(round(n * period))
+        if candidate < held['best'] - 1.5 * period:
+            held['until'] = min(wall + SETTLE_TIME, held['limit'])
+        held['best'] = min(held['best'], candidate)
+
+    def _settle(self, name, wall=None) -> None:
+        """End a settling window: re-anchor ``name``, write the held samples, note the gap."""
+        held = self._settling.pop(name)
+        period = 1e9 / self.sample_rate
+        anchor = max(held['best'], held['lower'])
+        missing = int(round((anchor - held['lower']) / period))
+        if missing * period < GAP_TOLERANCE * 1e9:
+            anchor, missing = held['lower'], 0
+        self._anchor[name] = anchor
+        conn = self.connections[name]
+        now = self._dds_now
+        for n, raw in held['rows']:
+            stamp = anchor + int(round(n * period))
+            if stamp > now[0]:
+                now[0] = stamp
+            self.writer.write(conn, stamp, raw)
+        if not missing:
+            return
+        last = held['lower'] + int(round((held['first'] - 1) * period))
+        end = self._stamp_of(name, held['first'])
+        state = self._matched.get(name, {})
+        seen = max(state.get('new_wall') or -math.inf, state.get('left_wall') or -math.inf)
+        restarted = seen >= held['since_wall'] - RESTART_MARGIN
+        wall = time.monotonic() if wall is None else wall
+        gap = {'topic': name, 'start_s': last * 1e-9, 'end_s': end * 1e-9,
+               'missing_samples': missing,
+               'silent_wall_s': round(wall - held['since_wall'], 3),
+               'cause': 'publisher restarted' if restarted else 'an upstream node restarted'}
+        self.gaps.append(gap)
+        self.writer.set_gaps(self.gaps)
+        self.get_logger().warning(
+            f'{name}: gap from t = {gap["start_s"]:.4f} s to {gap["end_s"]:.4f} s '
+            f'({missing} samples missing, {gap["cause"]}); the samples after it '
+            're-anchored on the plant\'s /clock')
+        self._record_event(dict(event='gap', **gap), end)
+
+    def _settle_due(self) -> None:
+        wall = time.monotonic()
+        for name in [k for k, v in self._settling.items() if wall >= v['until']]:
+            self._settle(name, wall)
+
+    def _grid(self, name, t):
+        """``t`` (ns) rounded to the sample grid of ``name``."""
+        period = 1e9 / self.sample_rate
+        origin = self._origin[name]
+        return origin + int(round(round((t - origin) / period) * period))
+
+    def _record_event(self, event, stamp) -> None:
+        """Log ``event`` on /recorder/events, stamped ``stamp`` ns of simulated time."""
+        from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                        QosReliability, QosTime)
+        self.events.append(event)
+        if self._events_conn is None:
+            never = QosTime(0, 0)
+            qos = Qos(QosHistory.KEEP_LAST, 100, QosReliability.RELIABLE,
+                      QosDurability.VOLATILE, never, never, QosLiveliness.AUTOMATIC,
+                      never, False)
+            self._events_conn = self.writer.add_connection(
+                EVENTS_TOPIC, 'std_msgs/msg/String', typestore=self.typestore,
+                offered_qos_profiles=[qos])
+            self.counts[EVENTS_TOPIC] = 0
+        String = self.typestore.types['std_msgs/msg/String']
+        raw = self.typestore.serialize_cdr(String(data=json.dumps(event)),
+                                           'std_msgs/msg/String')
+        self.writer.write(self._events_conn, max(int(stamp), 0), raw)
+        self.counts[EVENTS_TOPIC] += 1
+        if self.on_event is not None:
+            self.on_event(event)
 
     def add_tapped(self, name: str, msgtype: str = 'std_msgs/msg/Float64', qos=None) -> None:
         """Record ``name`` from samples handed in by :meth:`write_value` (the
@@ -291,10 +563,17 @@ class BagRecorder(Node):
         """Record one Float64 value of a tapped topic."""
         self._tapped[name](_FLOAT64.pack(_HEADER, value))
 
+    def open_gaps(self) -> list:
+        """Gaps still open at the end (none: a gap is noted when samples return)."""
+        return []
+
     def close(self) -> None:
-        """Finish the bag: write metadata.yaml (idempotent)."""
+        """Finish the bag: final metadata.yaml, marked complete (idempotent)."""
         if not self.closed:
             self.closed = True
+            for name in list(self._settling):
+                self._settle(name)
+            self.writer.set_gaps(self.gaps)
             self.writer.close()
 
 
@@ -302,8 +581,9 @@ def record_main(argv=None) -> int:
     """``plate-saturation bag record``: record until SIGINT/SIGTERM.
 
     With ``--control`` (used by ``plate-saturation run``) it also prints one
-    JSON line per event on stdout (``subscribed`` topics, ``closed`` with
-    the counts) and reads binary frames on stdin (:func:`write_frame`):
+    JSON line per event on stdout (``subscribed`` topics, ``silent``,
+    ``late`` and ``gap`` per-sample topics, ``closed`` with the counts and
+    the gaps) and reads binary frames on stdin (:func:`write_frame`):
     ``S`` frames carry the samples of the topics named by ``--tap`` (the
     in-process tap of a composed graph, :class:`SampleTap`), and JSON ``{"expect": {topic: count},
     "timeout": s}`` makes it finish once it has that many messages per topic
@@ -312,7 +592,6 @@ def record_main(argv=None) -> int:
     import argparse
     import queue
     import threading
-    import time
     from rclpy.experimental import EventsExecutor
     from rclpy.task import Future
     parser = argparse.ArgumentParser(prog='plate-saturation bag record')
@@ -327,6 +606,13 @@ def record_main(argv=None) -> int:
     parser.add_argument('--tap', nargs='*', default=[], help=argparse.SUPPRESS)
     parser.add_argument('--start-time', type=float, default=None,
                         help='simulated time of the first sample of each per-sample topic')
+    parser.add_argument('--flush-interval', type=float, default=1.0,
+                        help='wall seconds between checkpoints: the bag on disk is complete '
+                        'and readable up to the last one, even after SIGKILL (0: at close '
+                        'only)')
+    parser.add_argument('--gap-timeout', type=float, default=0.5,
+                        help='wall seconds of silence on a per-sample topic, while simulated '
+                        'time runs on, that count as a gap (0: no gap detection)')
     args, ros_args = parser.parse_known_args(argv)
 
     stop = {'flag': False}
@@ -341,7 +627,9 @@ def record_main(argv=None) -> int:
             sys.stdout.write(json.dumps(event) + '\n')
             sys.stdout.flush()
 
-    frames = queue.Queue()
+    # bounded: a recorder slower than the composed graph pushes back through the pipe
+    # (the graph waits) instead of holding a backlog in memory (benchmarks/soak.py)
+    frames = queue.Queue(maxsize=TAP_BACKLOG_FRAMES)
     if args.control:
         threading.Thread(target=_read_frames, args=(sys.stdin.buffer, frames),
                          daemon=True).start()
@@ -354,7 +642,10 @@ def record_main(argv=None) -> int:
         recorder = BagRecorder(args.output, topics=args.topics or None, storage=args.storage,
                                sample_rate=args.sample_rate,
                                sample_topics=args.sample_topics, context=context,
-                               exclude=('/rosout', *tap_topics), start_time=args.start_time)
+                               exclude=('/rosout', *tap_topics), start_time=args.start_time,
+                               flush_interval=args.flush_interval,
+                               gap_timeout=args.gap_timeout,
+                               on_event=lambda e: emit(**e))
         for name in tap_topics:
             recorder.add_tapped(name)
         executor = EventsExecutor(context=context)
@@ -365,6 +656,7 @@ def record_main(argv=None) -> int:
         announced = set()
         while not stop['flag']:
             executor.spin_until_future_complete(never, timeout_sec=0.02)
+            last_spin = time.monotonic()
             while True:
                 try:
                     frame = frames.get_nowait()
@@ -384,6 +676,13 @@ def record_main(argv=None) -> int:
                     write = recorder.write_value
                     for i, v in zip(ids, vals):
                         write(tap_topics[i], v)
+                    # a steady stream of frames keeps this loop from spinning the
+                    # executor: let DDS messages and timers in now and then, and
+                    # checkpoint from here too
+                    recorder.writer.maybe_checkpoint()
+                    if time.monotonic() - last_spin > 0.05:
+                        executor.spin_until_future_complete(never, timeout_sec=0.0)
+                        last_spin = time.monotonic()
                     continue
                 request = json.loads(payload)
                 if 'expect' in request:
@@ -403,7 +702,8 @@ def record_main(argv=None) -> int:
     finally:
         if recorder is not None:
             recorder.close()
-            emit(event='closed', counts=recorder.counts, path=str(recorder.path))
+            emit(event='closed', counts=recorder.counts, path=str(recorder.path),
+                 gaps=recorder.gaps + recorder.open_gaps())
             recorder.destroy_node()
         rclpy.try_shutdown(context=context)
     return 0

@@ -87,18 +87,24 @@ def plot_run(series: dict, path, title: str = '', marks=(), spectra: bool = True
     dB (cf. Figs. 5.19, 5.20).
 
     ``series`` maps topic -> (t, values); uses ``sensor/strain`` (microstrain),
-    ``controller/state`` (V) and ``actuator/voltage`` (V) where present.
+    ``plant/tip_acceleration`` (m/s^2, the beam's accelerometer: Figs. 6.6a,
+    6.7), ``controller/state`` (V) and ``actuator/voltage`` (V, or A for
+    Terfenol-D) where present.
     ``marks`` (s) are drawn as dashed lines; with two marks (controller on,
-    off) the strain spectrum is shown for the windows before each of them
-    (uncontrolled and controlled), otherwise over the whole record.
+    off) the strain and tip-acceleration spectra are shown for the windows
+    before each of them (uncontrolled and controlled), otherwise over the
+    whole record.
     """
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.figure import Figure
     from scipy import signal
-    names = [('sensor/strain', 'plate response (microstrain)'),
+    beam = _find(series, 'plant/tip_acceleration') is not None
+    names = [('sensor/strain', ('root strain' if beam else 'plate response')
+              + ' (microstrain)'),
+             ('plant/tip_acceleration', 'tip acceleration (m/s^2)'),
              ('controller/state', 'controller response v (V)'),
-             ('actuator/voltage', 'PZT voltage (V)')]
+             ('actuator/voltage', 'Terfenol-D current (A)' if beam else 'PZT voltage (V)')]
     present = [(k, label) for k, label in names if _find(series, k) is not None]
     if not present:
         raise ValueError('no sensor/strain, controller/state or actuator/voltage in the bag')
@@ -127,7 +133,7 @@ def plot_run(series: dict, path, title: str = '', marks=(), spectra: bool = True
         fs = 1.0 / float(np.median(np.diff(t)))
         sp = grid[row, 1]
         windows = [('whole record', t[0], t[-1] + 1.0 / fs)]
-        if len(marks) >= 2 and key == 'sensor/strain':
+        if len(marks) >= 2 and key in ('sensor/strain', 'plant/tip_acceleration'):
             span = min(10.0, marks[0] - t[0], marks[1] - marks[0])
             windows = [('no control', marks[0] - span, marks[0]),
                        ('with control', marks[1] - span, marks[1])]

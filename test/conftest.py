@@ -15,3 +15,6 @@ if 'PLATE_SATURATION_TEST_DOMAIN' not in os.environ:
     from plate_saturation.launcher import _claim_domain
     os.environ['PLATE_SATURATION_TEST_DOMAIN'] = str(_claim_domain())
 os.environ['ROS_DOMAIN_ID'] = os.environ['PLATE_SATURATION_TEST_DOMAIN']
+# the participant profile runs use (2 s discovery lease: a killed node's readers go fast)
+from plate_saturation.launcher import FASTDDS_PROFILE  # noqa: E402
+os.environ.setdefault('FASTDDS_DEFAULT_PROFILES_FILE', str(FASTDDS_PROFILE))

@@ -168,7 +168,11 @@ def test_plant_holds_a_silent_input_and_goes_on(tmp_path):
             if plant.done:
                 break
         assert plant.done                     # 100 samples, 50 of them without an answer
-        assert plant.timeouts == 50
+        # one outage: the plant gave up waiting once, then ran on with the input held
+        assert plant.timeouts == 1 and len(plant.outages) == 1
+        assert plant.outages[0]['start_s'] == pytest.approx(50 / 2000.0, abs=1.5 / 2000.0)
+        assert plant.outages[0]['inputs'] == ['/actuator/voltage']
+        assert plant.plant.k == 100 and plant.gage_pub.count == 100
         assert plant._u == [5.0]              # the last input is held
         fake.destroy_node()
         plant.destroy_node()

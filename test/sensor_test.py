@@ -53,18 +53,20 @@ def test_lowpass_gain_and_ac_coupling():
     assert 0.5 * (w2[tail].max() - w2[tail].min()) < 0.1 * 10 * 10 ** (-20 / 20)
 
 
-def test_bad_samples_are_held_or_clipped():
+def test_bad_samples_are_held():
     filt = SensorFilter(SensorSettings(highpass_cutoff=0.0))
     for _ in range(2000):
         filt.step(0.2)
     _, before = filt.step(0.2)
     _, after_nan = filt.step(math.nan)
     assert after_nan == pytest.approx(before, rel=1e-6)
-    for _ in range(50):
-        _, w = filt.step(1e6)
-        # clipped to the 10 V input range; a 4th-order Butterworth overshoots a step by 11 %
-        assert math.isfinite(w) and abs(w) <= 10.0 * 10.0 * 1.12
+    for bad in [1e6, -1e6, math.inf, -math.inf, 10.001] * 10:
+        _, w = filt.step(bad)
+        # held at the last good 0.2 V: the output stays on its steady 0.2 V x 10
+        assert w == pytest.approx(2.0, rel=1e-6)
     assert filt.rejected == 51
+    _, w = filt.step(9.999)          # inside the 10 V full scale: a measurement
+    assert filt.rejected == 51 and w > 2.0
 
 
 @pytest.mark.parametrize('changes, match', [

@@ -24,6 +24,8 @@ quadratic force law lives in :func:`terfenol_force`.
 from dataclasses import dataclass, replace
 import math
 
+from .guard import check_finite
+
 __all__ = ['ActuatorSettings', 'ActuatorDriver', 'terfenol_force']
 
 KINDS = ('pzt', 'terfenol')
@@ -54,10 +56,11 @@ class ActuatorSettings:
         """Check every field; raise ValueError naming the first bad one."""
         if self.kind not in KINDS:
             raise ValueError(f'kind must be one of {KINDS}, got {self.kind!r}')
-        for name in ('amplifier_gain', 'input_limit', 'terfenol_coefficient'):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        names = ('amplifier_gain', 'input_limit', 'terfenol_coefficient')
+        check_finite(self, names)
+        for name in names:
+            if getattr(self, name) <= 0:
+                raise ValueError(f'{name} must be a finite number > 0, got {getattr(self, name)}')
         return self
 
     @property

@@ -17,6 +17,17 @@ plant -> gage volts (+ sensor noise) -> :class:`SensorFilter` ->
 :class:`SaturationController` -> :class:`ActuatorDriver` -> plant, the same
 objects and the same sample order the nodes use, so it is the reference the
 ROS graph must reproduce and the baseline of the throughput benchmark.
+
+Optionally (thesis ch. 6) a :class:`~plate_saturation.core.estimator.FrequencyEstimator`
+fed by the feedback w (the thesis's arrangement: the beam's own response) or by
+the shaker's base acceleration, and a
+:class:`~plate_saturation.core.controller.FrequencyTracker` that makes the
+controller follow half its estimates. The order within a sample is the graph's
+(intra-process bus, node creation order): an estimate made from the base
+acceleration of sample k reaches the controller before its step k; one made from
+w_k arrives after the controller's step k and acts from sample k + 1. With an
+unbiased Terfenol-D driver (``kind='terfenol'``) the plant receives i^2, as
+the beam plant squares the current.
 """
 
 from dataclasses import dataclass
@@ -25,9 +36,12 @@ import math
 import numpy as np
 
 from .actuator import ActuatorDriver, ActuatorSettings
-from .controller import ControllerGains, SaturationController
+from .controller import ControllerGains, FrequencyTracker, SaturationController, TuningSettings
+from .estimator import EstimatorSettings, FrequencyEstimator
 from .modal import ExcitationSettings, ModalModel, ModalPlant
 from .sensor import SensorFilter, SensorSettings
+
+ESTIMATOR_INPUTS = ('feedback', 'base_acceleration')
 
 __all__ = ['Schedule', 'ClosedLoop', 'amplitude_at']
 
@@ -54,18 +68,49 @@ class Schedule:
 
 
 class ClosedLoop:
-    """One closed loop stepped sample by sample (no ROS)."""
+    """One closed loop stepped sample by sample (no ROS).
+
+    Parameters
+    ----------
+    model, excitation, sensor, gains, actuator, schedule
+        The settings objects of the plant, shaker, sensor filter, controller,
+        driver and switching schedule.
+    sensor_noise : float
+        Gage-amplifier noise, V rms.
+    seed : int
+        Seed of the plant's excitation noise; the sensor noise uses seed + 1.
+    start_steady : bool
+        Start on the open-loop steady state.
+    estimator : EstimatorSettings, optional
+        Run a frequency estimator (sec. 6.1) on ``estimator_input``.
+    estimator_input : str
+        ``'feedback'`` (w, the controlled response: the thesis's arrangement)
+        or ``'base_acceleration'`` (the shaker signal, mg).
+    tuning : TuningSettings, optional
+        With an estimator: adaptive control, the controller frequency follows
+        half the estimates (sec. 6.2) within this band and lag.
+    """
 
     def __init__(self, model: ModalModel, excitation: ExcitationSettings,
                  sensor: SensorSettings, gains: ControllerGains,
                  actuator: ActuatorSettings, schedule: Schedule = Schedule(),
-                 sensor_noise: float = 0.0, seed: int = 0, start_steady: bool = True):
+                 sensor_noise: float = 0.0, seed: int = 0, start_steady: bool = True,
+                 estimator: EstimatorSettings = None, estimator_input: str = 'feedback',
+                 tuning: TuningSettings = None):
         fs = sensor.sample_rate
         self.dt = 1.0 / fs
         self.plant = ModalPlant(model, excitation, fs, seed=seed, start_steady=start_steady)
         self.filter = SensorFilter(sensor)
         self.controller = SaturationController(gains, self.dt)
         self.actuator = ActuatorDriver(actuator)
+        self.squares = actuator.kind == 'terfenol'
+        if estimator_input not in ESTIMATOR_INPUTS:
+            raise ValueError(f'estimator_input must be one of {ESTIMATOR_INPUTS}, '
+                             f'got {estimator_input!r}')
+        self.estimator = FrequencyEstimator(estimator) if estimator is not None else None
+        self.estimator_input = estimator_input
+        self.tracker = (FrequencyTracker(tuning, self.dt, gains.frequency)
+                        if tuning is not None and estimator is not None else None)
         self.schedule = schedule
         self.enabled = schedule.enabled
         self.sensor_noise = sensor_noise
@@ -82,27 +127,63 @@ class ClosedLoop:
             self.enabled = False
             self.controller.reset(0.0, 0.0)
 
+    def _estimate(self, x: float) -> float:
+        """Feed the estimator; an estimate retunes the tracker (NaN if none)."""
+        f = self.estimator.step(x)
+        if f is None:
+            return math.nan
+        if self.tracker is not None:
+            self.tracker.measure(f)
+            if self.tracker.settings.time_constant == 0.0:
+                self.controller.retune(self.tracker.frequency)
+        return f
+
     def run(self, steps: int) -> dict:
-        """Run ``steps`` samples; return the recorded signals as arrays."""
+        """Run ``steps`` samples; return the recorded signals as arrays.
+
+        Keys: t, gage_voltage, strain, feedback, state, command, voltage,
+        base_acceleration (mg), tip_acceleration (m/s^2), estimate (Hz, NaN
+        where none was published), frequency (controller, Hz), excitation_frequency
+        (Hz).
+        """
         bridge = self.filter.settings.bridge
         out = {name: np.empty(steps) for name in (
-            't', 'gage_voltage', 'strain', 'feedback', 'state', 'command', 'voltage')}
+            't', 'gage_voltage', 'strain', 'feedback', 'state', 'command', 'voltage',
+            'base_acceleration', 'tip_acceleration', 'estimate', 'frequency',
+            'excitation_frequency')}
         noise = (self._rng.standard_normal(steps) * self.sensor_noise
                  if self.sensor_noise > 0 else np.zeros(steps))
         plant, filt, ctrl, act = self.plant, self.filter, self.controller, self.actuator
+        est, tracker = self.estimator, self.tracker
+        on_base = est is not None and self.estimator_input == 'base_acceleration'
+        on_feedback = est is not None and not on_base
+        smooth = tracker is not None and tracker.settings.time_constant > 0.0
         for k in range(steps):
             t = plant.t
             self._update_enable(t)
+            base = plant.base_acceleration_mg()
+            estimate = self._estimate(base) if on_base else math.nan
             gage = bridge.to_volts(plant.strain()) + noise[k]
             strain, w = filt.step(gage)
+            pending = None
+            if on_feedback:
+                # the estimate made from w_k reaches the controller after its step k
+                pending = w
+            if smooth:
+                ctrl.retune(tracker.step())
+            out['frequency'][k] = ctrl.gains.frequency
             if self.enabled:
                 state = ctrl.v
                 command = ctrl.step(w)
             else:
                 state = 0.0
                 command = 0.0
+            if pending is not None:
+                estimate = self._estimate(pending)
             volts = act.step(command)
-            plant.step((volts,))
+            out['tip_acceleration'][k] = plant.tip_acceleration()
+            out['excitation_frequency'][k] = plant.excitation_frequency
+            plant.step((volts * volts,) if self.squares else (volts,))
             out['t'][k] = t
             out['gage_voltage'][k] = gage
             out['strain'][k] = strain
@@ -110,6 +191,8 @@ class ClosedLoop:
             out['state'][k] = state
             out['command'][k] = command
             out['voltage'][k] = volts
+            out['base_acceleration'][k] = base
+            out['estimate'][k] = estimate
         return out
 
 

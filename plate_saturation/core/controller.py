@@ -29,12 +29,21 @@ Between two samples the feedback ``w`` is held (as the DAC/ADC of a digital
 controller holds it), which makes eq. 2.38 a linear oscillator with constant
 coefficients over the step; it is advanced with its exact 2x2 transition
 matrix, so the integration adds no numerical damping or frequency error.
+
+Adaptive tuning (sec. 6.2: "the controller frequency is set at one-half that of
+the measured frequency"): :class:`FrequencyTracker` turns frequency estimates
+into the controller's frequency, clamped to a band and optionally smoothed by a
+first-order lag, and :meth:`SaturationController.retune` applies it without
+touching the state (v, v'), so a retune never kicks the controller.
 """
 
 from dataclasses import dataclass, replace
 import math
 
-__all__ = ['ControllerGains', 'SaturationController', 'oscillator_transition']
+from .guard import check_finite, SampleGuard
+
+__all__ = ['ControllerGains', 'SaturationController', 'oscillator_transition',
+           'TuningSettings', 'FrequencyTracker']
 
 COUPLINGS = ('position', 'velocity')
 
@@ -64,6 +73,12 @@ class ControllerGains:
     divergence_limit : float
         |v| in V beyond which the controller declares runaway (thesis
         Fig. 3.2h) and stops itself rather than produce inf/NaN.
+    input_range : float
+        Full scale of the feedback input in V: a larger sample (a sensor
+        spike) is a fault, replaced by the last good one
+        (:class:`~plate_saturation.core.guard.SampleGuard`), so one bad
+        sample cannot make alpha*w huge and throw the oscillator of eq. 2.38
+        out of its range.
     """
 
     alpha: float = 0.05
@@ -73,19 +88,20 @@ class ControllerGains:
     coupling: str = 'position'
     square_output: bool = True
     divergence_limit: float = 1.0e3
+    input_range: float = 100.0
 
     def validate(self) -> 'ControllerGains':
         """Check every field; raise ValueError naming the first bad one."""
-        for name in ('alpha', 'gamma', 'xi', 'frequency', 'divergence_limit'):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f'{name} must be a finite number, got {value!r}')
+        check_finite(self, ('alpha', 'gamma', 'xi', 'frequency', 'divergence_limit',
+                            'input_range'))
         if self.xi < 0.0:
             raise ValueError(f'xi must be >= 0 1/s, got {self.xi}')
         if self.frequency <= 0.0:
             raise ValueError(f'frequency must be > 0 Hz, got {self.frequency}')
         if self.divergence_limit <= 0.0:
             raise ValueError('divergence_limit must be > 0 V')
+        if self.input_range <= 0.0:
+            raise ValueError('input_range must be > 0 V')
         if self.coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {COUPLINGS}, got {self.coupling!r}")
         return self
@@ -157,7 +173,7 @@ class SaturationController:
         self.v = 0.0
         self.dv = 0.0
         self.diverged = False
-        self._w = 0.0
+        self.guard = SampleGuard(gains.input_range)
         self._cache_key = None
         self._phi = None
         self.set_gains(gains)
@@ -165,6 +181,21 @@ class SaturationController:
     def set_gains(self, gains: ControllerGains) -> None:
         """Swap in new gains at once; the state (v, v') stays continuous."""
         self.gains = gains.validate()
+        self.guard.limit = self.gains.input_range
+        self._cache_key = None
+
+    def retune(self, frequency: float) -> None:
+        """Change only lambda/(2*pi) (adaptive tuning); the state (v, v') is kept.
+
+        The cheap path of :meth:`set_gains` for a retune every sample: the new
+        frequency takes effect from the next :meth:`step`, whose transition
+        starts from the unchanged (v, v'), so v and v' stay continuous.
+        """
+        if frequency == self.gains.frequency:
+            return
+        if not (math.isfinite(frequency) and frequency > 0.0):
+            raise ValueError(f'frequency must be a finite number > 0 Hz, got {frequency!r}')
+        self.gains = replace(self.gains, frequency=float(frequency))
         self._cache_key = None
 
     def reset(self, v: float = 0.0, dv: float = 0.0) -> None:
@@ -186,19 +217,17 @@ class SaturationController:
     def step(self, w: float) -> float:
         """Return the command for this sample, then advance by dt with w held.
 
-        A non-finite ``w`` (a sensor fault) is replaced by the last finite
-        feedback, so NaN never enters the state. If the state leaves
+        A non-finite ``w`` or one beyond ``input_range`` (a sensor fault) is
+        replaced by the last good feedback (:attr:`guard`), so it never
+        enters the state. If the state leaves
         ``divergence_limit`` the controller sets :attr:`diverged`, zeroes its
         state and outputs 0 until :meth:`reset`.
         """
         if self.diverged:
             return 0.0
-        if math.isfinite(w):
-            self._w = w
-        else:
-            w = self._w
-        command = self.output()
         g = self.gains
+        w = self.guard(w)
+        command = self.output()
         lam2 = g.lam * g.lam
         stiffness = lam2 * (1.0 - g.alpha * w)
         key = (stiffness, g.xi)
@@ -226,3 +255,117 @@ class SaturationController:
             self.v = 0.0
             self.dv = 0.0
         return command
+
+
+@dataclass(frozen=True)
+class TuningSettings:
+    """How the adaptive controller follows the measured frequency (sec. 6.2).
+
+    Parameters
+    ----------
+    min_frequency, max_frequency : float
+        Band of the controller frequency lambda/(2*pi) in Hz: half of any
+        estimate is clamped into it, so the controller stays in its band
+        whatever arrives on ``estimator/frequency``.
+    time_constant : float
+        First-order lag tau (s) of the controller frequency behind half the
+        latest estimate; 0 applies each estimate on arrival (a step in lambda,
+        the state v, v' still continuous).
+    """
+
+    min_frequency: float = 0.01
+    max_frequency: float = 1000.0
+    time_constant: float = 0.0
+
+    def validate(self) -> 'TuningSettings':
+        """Check fields; raise ValueError naming the first bad one."""
+        for name in ('min_frequency', 'max_frequency', 'time_constant'):
+            value = getattr(self, name)
+            if (isinstance(value, bool) or not isinstance(value, (int, float))
+                    or not math.isfinite(value)):
+                raise ValueError(f'{name} must be a finite number, got {value!r}')
+        if not 0.0 < self.min_frequency < self.max_frequency:
+            raise ValueError('need 0 < min_frequency < max_frequency (controller frequency '
+                             f'band), got {self.min_frequency}, {self.max_frequency}')
+        if self.time_constant < 0.0:
+            raise ValueError(f'time_constant must be >= 0 s, got {self.time_constant}')
+        return self
+
+    def clamp(self, frequency: float) -> float:
+        """``frequency`` limited to [min_frequency, max_frequency]."""
+        return min(max(frequency, self.min_frequency), self.max_frequency)
+
+
+class FrequencyTracker:
+    """Controller frequency = half the measured frequency, clamped and smoothed.
+
+    Parameters
+    ----------
+    settings : TuningSettings
+        Band and time constant.
+    dt : float
+        Sample period in s (the tracker is stepped once per sample).
+    frequency : float
+        Starting controller frequency in Hz (the fixed ``frequency``); clamped.
+
+    Notes
+    -----
+    :meth:`measure` takes an estimate f of the excitation (or response)
+    frequency and sets the target clamp(f/2). :meth:`step`, once per sample,
+    moves the frequency towards the target by the exact discrete first-order
+    lag ``lambda += (target - lambda) * (1 - exp(-dt/tau))``: continuous, no
+    overshoot, and a sample-to-sample change of at most |target - lambda| dt/tau.
+    With tau = 0 the target is taken at once.
+    """
+
+    def __init__(self, settings: TuningSettings, dt: float, frequency: float):
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f'dt must be a positive finite time, got {dt!r}')
+        self.dt = float(dt)
+        self.clamped = 0
+        self.measured = math.nan
+        self.set_settings(settings)
+        self.reset(frequency)
+
+    def set_settings(self, settings: TuningSettings) -> None:
+        """Swap band and time constant; the present frequency is clamped into the band."""
+        self.settings = settings.validate()
+        tau = self.settings.time_constant
+        self._gain = 1.0 if tau == 0.0 else -math.expm1(-self.dt / tau)
+        if hasattr(self, 'frequency'):
+            self.frequency = self.settings.clamp(self.frequency)
+            self.target = self.settings.clamp(self.target)
+
+    def reset(self, frequency: float) -> None:
+        """Start again from ``frequency`` (clamped) with no estimate."""
+        self.frequency = self.settings.clamp(float(frequency))
+        self.target = self.frequency
+        self.measured = math.nan
+
+    def measure(self, estimate: float) -> float:
+        """Take a frequency estimate (Hz); return the new target clamp(estimate/2).
+
+        Non-finite or non-positive estimates are ignored (the target stays).
+        With ``time_constant == 0`` the frequency jumps to the target.
+        """
+        if not (math.isfinite(estimate) and estimate > 0.0):
+            return self.target
+        self.measured = float(estimate)
+        half = 0.5 * self.measured
+        target = self.settings.clamp(half)
+        if target != half:
+            self.clamped += 1
+        self.target = target
+        if self.settings.time_constant == 0.0:
+            self.frequency = target
+        return target
+
+    def step(self) -> float:
+        """Advance the lag by one sample; return the controller frequency in Hz."""
+        gap = self.target - self.frequency
+        if gap != 0.0:
+            step = gap * self._gain
+            # land on the target once the remaining gap is below rounding
+            self.frequency = self.target if abs(gap - step) <= 1e-12 * self.target \
+                else self.frequency + step
+        return self.frequency

@@ -26,6 +26,15 @@ the base acceleration is generated inside the state (a rotating (cos, sin)
 pair), so one matrix exponential (Van Loan's method, scipy.linalg.expm) gives
 the exact sampled solution for the sine and for the held inputs: no
 integration error at any sample rate.
+
+Slow drifts (beyond the thesis; the reason for adaptation, ch. 1 and 6): the
+shaker frequency can ramp linearly to ``sweep_frequency`` (a machine changing
+speed) and every natural frequency can ramp by a relative ``frequency_shift``
+(temperature-like). Both are linear ramps (:class:`LinearRamp`); the plant then
+re-discretises every :attr:`ModalPlant.RETIME_SAMPLES` samples with the
+frequencies of the block's midpoint, and the generator's phase is the exact
+integral 2*pi*int f dt at every block boundary (closed form), so it never
+accumulates an error.
 """
 
 from dataclasses import dataclass, field, replace
@@ -36,7 +45,51 @@ from scipy import linalg
 
 from .materials import MILLI_G
 
-__all__ = ['ModalModel', 'ExcitationSettings', 'ModalPlant']
+__all__ = ['LinearRamp', 'ModalModel', 'ExcitationSettings', 'ModalPlant']
+
+
+@dataclass(frozen=True)
+class LinearRamp:
+    """A ramp from 0 to 1 between ``start`` and ``start + duration`` (s), held after.
+
+    Parameters
+    ----------
+    start : float
+        Simulated time at which the ramp begins, s (>= 0).
+    duration : float
+        Length of the ramp, s (> 0).
+    """
+
+    start: float = 0.0
+    duration: float = 1.0
+
+    def validate(self) -> 'LinearRamp':
+        """Check fields; raise ValueError."""
+        for name in ('start', 'duration'):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f'ramp {name} must be a finite number, got {v!r}')
+        if self.start < 0.0:
+            raise ValueError(f'a ramp cannot start before t = 0 s, got {self.start}')
+        if self.duration <= 0.0:
+            raise ValueError(f'a ramp needs a duration > 0 s, got {self.duration}')
+        return self
+
+    def value(self, t: float) -> float:
+        """Ramp fraction r(t) in [0, 1]."""
+        return min(max((t - self.start) / self.duration, 0.0), 1.0)
+
+    def integral(self, t0: float, t1: float) -> float:
+        """Exact int_{t0}^{t1} r(t) dt (s), any order of t0 and t1."""
+        return self._antiderivative(t1) - self._antiderivative(t0)
+
+    def _antiderivative(self, t: float) -> float:
+        a, d = self.start, self.duration
+        if t <= a:
+            return 0.0
+        if t <= a + d:
+            return 0.5 * (t - a) ** 2 / d
+        return 0.5 * d + (t - a - d)
 
 
 @dataclass(frozen=True)
@@ -64,6 +117,12 @@ class ModalModel:
         zeros for a linear structure.
     tip : tuple of float
         phi_n at an output point (the beam's tip accelerometer); optional.
+    frequency_shift : float
+        Relative change of every natural frequency at the end of ``shift_ramp``
+        (e.g. -0.01: 1 % lower, a warming structure); 0 = none. Must keep
+        1 + shift in [0.5, 2].
+    shift_ramp : LinearRamp
+        When the shift happens: f_n(t) = f_n * (1 + frequency_shift * r(t)).
     """
 
     frequencies_hz: tuple
@@ -74,6 +133,8 @@ class ModalModel:
     names: tuple = ()
     cubic: tuple = ()
     tip: tuple = ()
+    frequency_shift: float = 0.0
+    shift_ramp: LinearRamp = LinearRamp()
 
     def validate(self) -> 'ModalModel':
         """Check shapes and values; raise ValueError."""
@@ -99,7 +160,27 @@ class ModalModel:
                 raise ValueError(f'{name} must be empty or have one entry per mode ({n})')
             if not all(math.isfinite(v) for v in values):
                 raise ValueError(f'{name} must be finite')
+        shift = self.frequency_shift
+        if isinstance(shift, bool) or not isinstance(shift, (int, float)) \
+                or not math.isfinite(shift):
+            raise ValueError(f'frequency_shift must be a finite number, got {shift!r}')
+        if not 0.5 <= 1.0 + shift <= 2.0:
+            raise ValueError(f'frequency_shift must keep 1 + shift in [0.5, 2], got {shift}')
+        if shift != 0.0:
+            self.shift_ramp.validate()
         return self
+
+    @property
+    def shifting(self) -> bool:
+        """True when the natural frequencies drift (``frequency_shift`` != 0)."""
+        return self.frequency_shift != 0.0
+
+    def frequencies_at(self, t: float) -> tuple:
+        """Natural frequencies in Hz at simulated time t (the shift ramp applied)."""
+        if not self.shifting:
+            return tuple(self.frequencies_hz)
+        factor = 1.0 + self.frequency_shift * self.shift_ramp.value(t)
+        return tuple(f * factor for f in self.frequencies_hz)
 
     @property
     def nonlinear(self) -> bool:
@@ -152,12 +233,49 @@ class ExcitationSettings:
         Further harmonic components (amplitude mg, frequency Hz), e.g. the
         second mode's 958 mg at 36.8 Hz and the 18.9 Hz "noise signal" of
         thesis sec. 5.3.3.
+    sweep_frequency : float
+        Frequency (Hz) the main component reaches at the end of ``sweep_ramp``,
+        a disturbance whose frequency drifts (a machine changing speed, thesis
+        ch. 1); 0 = no sweep. Linear in time from ``frequency_hz``, so the
+        phase is 2*pi*(f0*t + (f1 - f0)*int r dt), exact.
+    sweep_ramp : LinearRamp
+        When the sweep happens.
     """
 
     amplitude_mg: float = 11.95
     frequency_hz: float = 17.9
     noise_mg: float = 0.0
     tones: tuple = ()
+    sweep_frequency: float = 0.0
+    sweep_ramp: LinearRamp = LinearRamp()
+
+    @property
+    def sweeping(self) -> bool:
+        """True when the main component's frequency ramps (``sweep_frequency`` > 0)."""
+        return self.sweep_frequency > 0.0 and self.sweep_frequency != self.frequency_hz
+
+    def frequency_at(self, t: float) -> float:
+        """Main component's frequency in Hz at simulated time t."""
+        if not self.sweeping:
+            return self.frequency_hz
+        return self.frequency_hz + (self.sweep_frequency - self.frequency_hz) \
+            * self.sweep_ramp.value(t)
+
+    def cycles(self, t0: float, t1: float) -> float:
+        """Exact int_{t0}^{t1} f(t) dt of the main component (cycles)."""
+        cycles = self.frequency_hz * (t1 - t0)
+        if self.sweeping:
+            cycles += (self.sweep_frequency - self.frequency_hz) \
+                * self.sweep_ramp.integral(t0, t1)
+        return cycles
+
+    @property
+    def highest_frequency(self) -> float:
+        """Highest frequency any component reaches, Hz (for Nyquist checks)."""
+        freqs = [f for _, f in self.components]
+        if self.sweeping:
+            freqs.append(self.sweep_frequency)
+        return max(freqs)
 
     @property
     def components(self) -> tuple:
@@ -180,7 +298,43 @@ class ExcitationSettings:
                 raise ValueError('each extra tone is (amplitude mg, frequency Hz), finite')
             if tone[0] < 0.0 or tone[1] <= 0.0:
                 raise ValueError('extra tones need amplitude >= 0 mg and frequency > 0 Hz')
+        f1 = self.sweep_frequency
+        if isinstance(f1, bool) or not isinstance(f1, (int, float)) or not math.isfinite(f1):
+            raise ValueError(f'sweep_frequency must be a finite number, got {f1!r}')
+        if f1 < 0.0:
+            raise ValueError(f'sweep_frequency must be > 0 Hz (0 = no sweep), got {f1}')
+        if f1 > 0.0:
+            self.sweep_ramp.validate()
         return self
+
+
+def _expm_small(m: np.ndarray) -> np.ndarray:
+    """Matrix exponential of a small matrix: [6/6] Pade with scaling and squaring.
+
+    The same method as :func:`scipy.linalg.expm` at low order, on numpy's matmul
+    and solve only: scipy's compiled Pade step stalls for milliseconds on a busy
+    multi-threaded OpenBLAS, which a drifting plant calling it every block cannot
+    afford. After scaling to ||m||_1 <= 1/2 the [6/6] approximant errs by less
+    than 1e-16 relative.
+    """
+    norm = float(np.max(np.sum(np.abs(m), axis=0)))
+    squarings = max(0, int(math.ceil(math.log2(norm / 0.5)))) if norm > 0.5 else 0
+    a = m / (2.0 ** squarings)
+    ident = np.eye(a.shape[0])
+    coef = [1.0, 1.0 / 2, 5.0 / 44, 1.0 / 66, 1.0 / 792, 1.0 / 15840, 1.0 / 665280]
+    power = ident
+    even = coef[0] * ident
+    odd = np.zeros_like(a)
+    for k in range(1, 7):
+        power = power @ a
+        if k % 2:
+            odd = odd + coef[k] * power
+        else:
+            even = even + coef[k] * power
+    e = np.linalg.solve(even - odd, even + odd)
+    for _ in range(squarings):
+        e = e @ e
+    return e
 
 
 @dataclass
@@ -215,7 +369,20 @@ class ModalPlant:
     :meth:`step` advances one sample with the patch
     voltages held; :meth:`strain` and :meth:`base_acceleration_mg` read the
     outputs at the present sample.
+
+    With a sweep (``excitation.sweep_frequency``) or a frequency shift
+    (``model.frequency_shift``) the plant is time-varying: at the start of every
+    block of :attr:`RETIME_SAMPLES` samples the main generator pair is set to
+    the exact phase phi(t) = phi_a + 2*pi*int_{t_a}^{t} f dt and the step matrices
+    are rebuilt for the natural frequencies at the block's midpoint and the
+    generator rate (phi(t_end) - phi(t_start)) / block length, so the phase is
+    exact at every block boundary and within a block it deviates from the
+    quadratic chirp phase by at most pi*|df/dt|*(block/2)^2 (1e-6 rad for a 3 %
+    drift of 12 Hz over 60 s at 2 kHz).
     """
+
+    RETIME_SAMPLES = 16
+    """Samples per block with constant step matrices while the plant drifts."""
 
     def __init__(self, model: ModalModel, excitation: ExcitationSettings,
                  sample_rate: float, seed: int = 0, start_steady: bool = True):
@@ -233,26 +400,74 @@ class ModalPlant:
         tones = len(self.excitation.components)
         self.x = np.zeros(2 * n + 2 * tones)
         self.x[2 * n::2] = 1.0
+        self._anchor_t = 0.0          # generator phase phi(t_a) = phi_a (main component)
+        self._anchor_phase = 0.0
+        self._next_retime = 0
         self._discretise()
         if start_steady:
             self.x[:2 * n] = self.steady_state_modal()
         self._draw_noise()
 
     @property
+    def time_varying(self) -> bool:
+        """True while a sweep or a frequency shift is configured."""
+        return self.excitation.sweeping or self.model.shifting
+
+    def excitation_phase(self, t: float) -> float:
+        """Exact phase (rad) of the main generator component at simulated time t."""
+        return self._anchor_phase + 2.0 * math.pi * self.excitation.cycles(self._anchor_t, t)
+
+    @property
+    def excitation_frequency(self) -> float:
+        """Main component's frequency at the present sample, Hz."""
+        return self.excitation.frequency_at(self.t)
+
+    @property
+    def natural_frequencies(self) -> tuple:
+        """Natural frequencies at the present sample, Hz (with the shift ramp)."""
+        return self.model.frequencies_at(self.t)
+
+    def _reanchor(self) -> None:
+        """Take the generator phase from the state, so a change keeps it continuous."""
+        n = self.model.modes
+        self._anchor_t = self.t
+        self._anchor_phase = math.atan2(self.x[2 * n + 1], self.x[2 * n])
+        self._next_retime = self.k
+
+    def _retime(self) -> None:
+        """Start a block: exact generator phase, step matrices of the block midpoint."""
+        n = self.model.modes
+        t0 = self.t
+        t1 = (self.k + self.RETIME_SAMPLES) * self.dt
+        p0, p1 = self.excitation_phase(t0), self.excitation_phase(t1)
+        self.x[2 * n] = math.cos(p0)
+        self.x[2 * n + 1] = math.sin(p0)
+        self._discretise(self.model.frequencies_at(0.5 * (t0 + t1)),
+                         (p1 - p0) / (2.0 * math.pi * (t1 - t0)))
+        self._next_retime = self.k + self.RETIME_SAMPLES
+
+    @property
     def t(self) -> float:
         """Simulated time of the present sample in s."""
         return self.k * self.dt
 
-    def _discretise(self):
+    def _discretise(self, frequencies=None, main_hz=None):
+        """Step matrices; ``frequencies`` (natural, Hz) and ``main_hz`` (the main
+        generator's rate) override the model's and the excitation's values (a block
+        of a drifting plant, whose matrices come from :func:`_expm_small`)."""
+        expm = linalg.expm if main_hz is None else _expm_small
         m = self.model
         n = m.modes
         components = self.excitation.components
+        if main_hz is not None:
+            components = ((components[0][0], main_hz),) + tuple(components[1:])
+        natural = m.frequencies_hz if frequencies is None else frequencies
         size = 2 * n + 2 * len(components)
         inputs = m.patches + 1 + (n if m.nonlinear else 0)
         a = np.zeros((size, size))
         b = np.zeros((size, inputs))
         for i in range(n):
-            w = 2.0 * math.pi * m.frequencies_hz[i]
+            w = 2.0 * math.pi * natural[i]
             a[2 * i, 2 * i + 1] = 1.0
             a[2 * i + 1, 2 * i] = -w * w
             a[2 * i + 1, 2 * i + 1] = -2.0 * m.damping_ratios[i] * w
@@ -270,16 +485,18 @@ class ModalPlant:
         big = np.zeros((size + inputs, size + inputs))
         big[:size, :size] = a
         big[:size, size:] = b
-        e = linalg.expm(big * self.dt)
+        e = expm(big * self.dt)
         self._ad = e[:size, :size].copy()
         self._bd = e[:size, size:].copy()
         self._a = a
         self._b = b
         if m.nonlinear:
-            half = linalg.expm(big * 0.5 * self.dt)
+            half = expm(big * 0.5 * self.dt)
             self._ah = half[:size, :size].copy()
             self._bh = half[:size, size:].copy()
-            self._cubic = np.asarray(m.cubic, dtype=float)
+            # the cubic term keeps kappa per squared tip amplitude: scale with omega_n^2
+            scale = [(f / f0) ** 2 for f, f0 in zip(natural, m.frequencies_hz)]
+            self._cubic = np.asarray(m.cubic, dtype=float) * np.asarray(scale)
             self._u = np.zeros(inputs)
         else:
             self._u = np.zeros(inputs)
@@ -288,27 +505,54 @@ class ModalPlant:
         self._tip = np.zeros(n)
         if m.tip:
             self._tip[:] = m.tip
+        self._nonlinear = m.nonlinear
+        # tip acceleration = tip . q'' = (tip A_dd) x + (tip B_dd) u, rows of q''
+        self._tip_a = self._tip @ a[1:2 * n:2]
+        self._tip_b = self._tip @ b[1:2 * n:2]
 
     def steady_state_modal(self) -> np.ndarray:
         """Open-loop steady state [q_n, q_n'] at the present generator phase.
 
         q_n = Re{ -P_n*A / (omega_n^2 - Omega^2 + 2i*zeta_n*omega_n*Omega)
-        * (c + i*s) } -- the linear forced response behind eq. 2.58.
+        * (c + i*s) } -- the linear forced response behind eq. 2.58. A mode
+        with a cubic stiffness c_n takes the one-term harmonic balance of its
+        response to the main component instead: omega_n^2 is replaced by
+        omega_n^2 + 3/4 c_n a^2, with a the largest real root of
+        a^2 [(omega_n^2 - Omega^2 + 3/4 c_n a^2)^2 + (2 zeta_n omega_n Omega)^2]
+        = (P_n A)^2 (the upper branch, where a shaker tuned by an upward sweep
+        leaves a hardening beam).
         """
         m = self.model
         n = m.modes
         out = np.zeros(2 * n)
-        for k, (amp_mg, f_hz) in enumerate(self.excitation.components):
+        natural = m.frequencies_at(self.t)
+        components = self.excitation.components
+        components = ((components[0][0], self.excitation.frequency_at(self.t)),) \
+            + tuple(components[1:])
+        for k, (amp_mg, f_hz) in enumerate(components):
             amp = amp_mg * MILLI_G
             om = 2.0 * math.pi * f_hz
             phase = complex(self.x[2 * n + 2 * k], self.x[2 * n + 2 * k + 1])
             for i in range(n):
-                w = 2.0 * math.pi * m.frequencies_hz[i]
-                h = 1.0 / complex(w * w - om * om, 2.0 * m.damping_ratios[i] * w * om)
-                z = -m.participation[i] * amp * h * phase
+                w = 2.0 * math.pi * natural[i]
+                stiff = w * w
+                force = m.participation[i] * amp
+                if k == 0 and m.cubic and m.cubic[i] != 0.0 and force != 0.0:
+                    stiff += 0.75 * self._cubic[i] * self._balance(
+                        stiff - om * om, 0.75 * self._cubic[i],
+                        2.0 * m.damping_ratios[i] * w * om, force)
+                h = 1.0 / complex(stiff - om * om, 2.0 * m.damping_ratios[i] * w * om)
+                z = -force * h * phase
                 out[2 * i] += z.real
                 out[2 * i + 1] += (1j * om * z).real
         return out
+
+    @staticmethod
+    def _balance(p: float, c: float, d: float, force: float) -> float:
+        """Largest u = a^2 > 0 with u [(p + c u)^2 + d^2] = force^2 (harmonic balance)."""
+        roots = np.roots([c * c, 2.0 * p * c, p * p + d * d, -force * force])
+        real = [r.real for r in roots if abs(r.imag) <= 1e-9 * abs(r) and r.real > 0.0]
+        return max(real) if real else 0.0
 
     def set_model(self, model: ModalModel) -> None:
         """Swap modal data with the same number of modes and patches; the
@@ -316,14 +560,17 @@ class ModalPlant:
         model = model.validate()
         if model.modes != self.model.modes or model.patches != self.model.patches:
             raise ValueError('set_model keeps the number of modes and patches')
+        self._reanchor()
         self.model = model
         self._discretise()
 
     def set_excitation(self, excitation: ExcitationSettings) -> None:
         """Swap shaker settings; the phase of every kept component stays continuous
-        (a new component starts at phase 0)."""
+        (a new component starts at phase 0). With a sweep the frequency follows
+        the new settings' profile from now on (it may jump; the phase does not)."""
         excitation = excitation.validate()
         n = self.model.modes
+        self._reanchor()
         old = len(self.excitation.components)
         new = len(excitation.components)
         if new != old:
@@ -334,6 +581,7 @@ class ModalPlant:
             self.x = x
         self.excitation = excitation
         self._discretise()
+        self._next_retime = self.k
 
     def _draw_noise(self):
         if self.excitation.noise_mg <= 0.0:
@@ -369,11 +617,13 @@ class ModalPlant:
         midpoint, predicted with the exact half-step of the linear part (a
         second-order exponential midpoint scheme).
         """
+        if self.k >= self._next_retime and self.time_varying:
+            self._retime()
         u = self._u
         p = self.model.patches
         u[:p] = patch_voltages
         u[p] = self._noise
-        if self.model.nonlinear:
+        if self._nonlinear:
             n = self.model.modes
             u[p + 1:] = -self._cubic * self.x[0:2 * n:2] ** 3
             mid = self._ah @ self.x + self._bh @ u
@@ -387,12 +637,14 @@ class ModalPlant:
         """Acceleration at the model's output point in m/s^2 at the present sample,
         sum of tip_n * q_n'' with q'' from the equations of motion and the
         inputs held over the last step."""
-        n = self.model.modes
         u = getattr(self, '_last_u', None)
+        acc = float(self._tip_a @ self.x)
         if u is None:
-            u = np.zeros(self._b.shape[1])
-        if self.model.nonlinear:
-            u = u.copy()
-            u[self.model.patches + 1:] = -self._cubic * self.x[0:2 * n:2] ** 3
-        qdd = (self._a @ self.x + self._b @ u)[1:2 * n:2]
-        return float(self._tip @ qdd)
+            return acc
+        if self._nonlinear:
+            # the cubic force at the present state, not the one held over the last step
+            n = self.model.modes
+            held = self.model.patches + 1
+            return acc + float(self._tip_b[:held] @ u[:held]) \
+                - float(self._tip_b[held:] @ (self._cubic * self.x[0:2 * n:2] ** 3))
+        return acc + float(self._tip_b @ u)

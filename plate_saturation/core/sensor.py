@@ -29,10 +29,11 @@ the same direct-form-II-transposed recursion without the per-call overhead).
 """
 
 from dataclasses import dataclass, replace
-import math
 
 import numpy as np
 from scipy import signal
+
+from .guard import check_finite, SampleGuard
 
 __all__ = ['GageBridge', 'SosStream', 'SensorSettings', 'SensorFilter']
 
@@ -151,8 +152,9 @@ class SensorSettings:
     output_gain_db : float
         Gain after filtering in dB (thesis: 20 dB).
     input_range : float
-        Full-scale range of the acquisition input in V: samples beyond
-        +/-input_range are clipped, as an ADC clips (dSPACE DS1103: 10 V).
+        Full-scale range of the acquisition input in V (dSPACE DS1103:
+        10 V): a sample beyond it, like a non-finite one, is a fault and
+        is replaced by the last good sample.
     """
 
     sample_rate: float = 2000.0
@@ -167,11 +169,9 @@ class SensorSettings:
 
     def validate(self) -> 'SensorSettings':
         """Check every field; raise ValueError naming the first bad one."""
-        for name in ('sample_rate', 'bridge_excitation', 'amplifier_gain', 'gage_factor',
-                     'lowpass_cutoff', 'highpass_cutoff', 'output_gain_db', 'input_range'):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f'{name} must be a finite number, got {value!r}')
+        check_finite(self, ('sample_rate', 'bridge_excitation', 'amplifier_gain',
+                            'gage_factor', 'lowpass_cutoff', 'highpass_cutoff',
+                            'output_gain_db', 'input_range'))
         for name in ('sample_rate', 'bridge_excitation', 'amplifier_gain', 'gage_factor',
                      'input_range'):
             if getattr(self, name) <= 0.0:
@@ -219,15 +219,14 @@ class SensorFilter:
     """Gage volts in, (microstrain, feedback volts) out, one sample at a time.
 
     Chain: Butterworth low-pass -> AC coupling -> eq. 5.1 for the strain
-    output, and x10^(gain/20) for the feedback w. Non-finite input samples
-    are replaced by the previous good sample and out-of-range ones are
-    clipped to the input range (both counted in :attr:`rejected`), so a
-    sensor fault never reaches the filter state as NaN or as a huge value.
+    output, and x10^(gain/20) for the feedback w. Non-finite and
+    out-of-range input samples are replaced by the previous good sample
+    (:class:`~plate_saturation.core.guard.SampleGuard`, counted in
+    :attr:`rejected`), so a sensor fault never reaches the filter state.
     """
 
     def __init__(self, settings: SensorSettings):
-        self.rejected = 0
-        self._last = 0.0
+        self.guard = SampleGuard(settings.input_range)
         self._lowpass = None
         self._highpass = None
         self.set_settings(settings)
@@ -238,6 +237,7 @@ class SensorFilter:
         settings = settings.validate()
         old = getattr(self, 'settings', None)
         self.settings = settings
+        self.guard.limit = settings.input_range
         self._bridge = settings.bridge
         self._scale_strain = 1.0 / self._bridge.volts_per_microstrain
         self._gain = settings.output_gain
@@ -245,7 +245,7 @@ class SensorFilter:
                 or old.lowpass_cutoff != settings.lowpass_cutoff
                 or old.lowpass_order != settings.lowpass_order):
             self._lowpass = SosStream(settings.lowpass_sos())
-            self._lowpass.set_steady(self._last)
+            self._lowpass.set_steady(self.guard.last)
         if (old is None or old.sample_rate != settings.sample_rate
                 or old.highpass_cutoff != settings.highpass_cutoff):
             hp = settings.highpass_sos()
@@ -253,18 +253,15 @@ class SensorFilter:
 
     def step(self, volts: float):
         """Filter one gage sample; return ``(microstrain, feedback_volts)``."""
-        limit = self.settings.input_range
-        if not math.isfinite(volts):
-            self.rejected += 1
-            volts = self._last
-        elif abs(volts) > limit:
-            self.rejected += 1
-            volts = math.copysign(limit, volts)
-        self._last = volts
-        x = self._lowpass.step(volts)
+        x = self._lowpass.step(self.guard(volts))
         if self._highpass is not None:
             x = self._highpass.step(x)
         return x * self._scale_strain, x * self._gain
+
+    @property
+    def rejected(self) -> int:
+        """Bad input samples so far (held)."""
+        return self.guard.rejected
 
     def process(self, volts) -> tuple:
         """Block version of :meth:`step` (arrays in, arrays out)."""

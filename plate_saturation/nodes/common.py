@@ -36,6 +36,7 @@ import time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import ParameterType, SetParametersResult
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -131,18 +132,49 @@ class IntraProcessBus:
 
 
 class SamplePublisher:
-    """A Float64 publisher that counts what it sends (and uses the bus if any)."""
+    """A Float64 publisher that counts what it sends (and uses the bus if any).
 
-    __slots__ = ('pub', 'count', 'topic', 'bus', 'external', '_since_check')
+    A sample DDS refuses (a keep-all writer whose history is full because a
+    matched reader died without saying so, until discovery drops it) is
+    counted in ``failed`` and reported, rate-limited, instead of ending the
+    node: the loop's other readers still get it on the bus, and the plant's
+    watchdog bridges the gap.
+    """
+
+    __slots__ = ('pub', 'count', 'failed', 'topic', 'bus', 'external', '_since_check',
+                 '_node')
 
     def __init__(self, node: Node, topic: str, qos: QoSProfile = None):
         from std_msgs.msg import Float64
         self.pub = node.create_publisher(Float64, topic, qos or sample_qos())
         self.topic = self.pub.topic_name
         self.count = 0
+        self.failed = 0
         self.bus = getattr(node, 'bus', None)
         self.external = True
         self._since_check = 0
+        self._node = node
+
+    def _send(self, value: float) -> None:
+        try:
+            self.pub.publish(_PACK.pack(_HEADER_LE, value))
+        except RCLError as exc:
+            self.count -= 1
+            self.failed += 1
+            warn = getattr(self._node, 'warn', None)
+            if warn is not None:
+                warn.warn('publish ' + self.topic, f'{self.topic}: sample dropped by DDS '
+                          f'({exc}); {self.failed} so far (a reader may have died)')
+
+    def connected(self, ignore=('bag_recorder',)) -> bool:
+        """True when a consumer listens: a bus handler or a DDS reader of a node
+        not named in ``ignore`` (a recorder hears everything and drives nothing)."""
+        if self.bus is not None and self.bus.handlers.get(self.topic):
+            return True
+        if self.pub.get_subscription_count() == 0:
+            return False
+        infos = self._node.get_subscriptions_info_by_topic(self.topic)
+        return any(i.node_name not in ignore for i in infos)
 
     def refresh(self) -> None:
         """Re-check whether DDS subscribers are matched (bus mode)."""
@@ -154,13 +186,13 @@ class SamplePublisher:
         self.count += 1
         bus = self.bus
         if bus is None:
-            self.pub.publish(_PACK.pack(_HEADER_LE, value))
+            self._send(value)
             return
         self._since_check += 1
         if self._since_check >= 64:
             self.refresh()
         if self.external:
-            self.pub.publish(_PACK.pack(_HEADER_LE, value))
+            self._send(value)
         bus.deliver(self.topic, value)
 
 
@@ -314,8 +346,19 @@ class SettingsNode(Node):
             return
         from std_msgs.msg import Float64
         decode = decode_float64
-        self.create_subscription(Float64, topic, lambda raw: handler(decode(raw)),
-                                 sample_qos(), raw=True)
+
+        def first(raw):
+            # the first sample over DDS is worth a line (a node joining a running
+            # loop, e.g. respawned); later ones go straight to the handler
+            self.get_logger().info(f'first sample on {self.resolve_topic_name(topic)}')
+            calls[0] = direct
+            direct(raw)
+
+        def direct(raw):
+            handler(decode(raw))
+        calls = [first]
+        self.create_subscription(Float64, topic, lambda raw: calls[0](raw), sample_qos(),
+                                 raw=True)
 
     @property
     def sample_rate(self) -> float:
@@ -345,20 +388,33 @@ class SettingsNode(Node):
             reason = spec.check(p.value)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
+        values = self._candidate(parameters)
         try:
-            self.build(self._candidate(parameters))
+            settings = self.build(values)
         except (ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
+        # post-set gets the same set right after: it applies this very object
+        self._validated = (_set_key(parameters), values, settings)
         return SetParametersResult(successful=True)
+
+    _validated = None
 
     def _apply(self, parameters) -> None:
         changed = {p.name for p in parameters if p.name in self.specs}
+        validated, self._validated = self._validated, None
         if not changed:
             return
-        values = self._candidate(parameters)
-        settings = self.build(values)
+        if validated is not None and validated[0] == _set_key(parameters):
+            _, values, settings = validated
+        else:
+            values = self._candidate(parameters)
+            settings = self.build(values)
         self.values = values
         self.apply(settings, changed)
+
+
+def _set_key(parameters) -> tuple:
+    return tuple((p.name, repr(p.value)) for p in parameters)
 
 
 def spin_node(node_class, args=None) -> int:

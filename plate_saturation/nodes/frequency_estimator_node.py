@@ -27,6 +27,8 @@ each snap at V_P or at the preceding centre crossing; ``docs/estimator.md``
 gives the measured accuracy of each.
 """
 
+import math
+
 from plate_saturation.core.estimator import EstimatorSettings, FrequencyEstimator
 from plate_saturation.core.estimator import HYSTERESIS_MODES, SNAP_TIMINGS
 from plate_saturation.nodes.common import ParamSpec, SamplePublisher, SettingsNode, spin_node
@@ -58,6 +60,10 @@ class FrequencyEstimatorNode(SettingsNode):
         ParamSpec('snap_timing', 'threshold', 'threshold: time snaps where the input crosses '
                   'V_P; centre: at the preceding crossing of the offset.', kind='string',
                   choices=SNAP_TIMINGS),
+        ParamSpec('input_range', 1000.0, 'Full scale of the input (V, or mg when fed from '
+                  'plant/base_acceleration): larger or non-finite samples are faults that '
+                  'restart the period timing, so they never yield an estimate.',
+                  low=1e-6, high=1e12),
         ParamSpec('settle_tolerance', 0.05, 'With the prefilter on, a period counts only if '
                   'consecutive cycle peaks differ by less than this fraction (0 = off).',
                   low=0.0, high=1.0),
@@ -67,6 +73,7 @@ class FrequencyEstimatorNode(SettingsNode):
         super().__init__('frequency_estimator', **kwargs)
         self.estimator = FrequencyEstimator(self.settings)
         self.frequency_pub = SamplePublisher(self, 'estimator/frequency')
+        self._bad_at = -(1 << 62)
         self.sample_subscription('sensor/feedback', self.on_sample)
 
     def build(self, values):
@@ -88,6 +95,13 @@ class FrequencyEstimatorNode(SettingsNode):
 
     def on_sample(self, x: float) -> None:
         """Feed one sample; publish when a period completes."""
+        limit = self.values['input_range']
+        if not -limit <= x <= limit:
+            self.warn.warn('bad', f'bad input sample {x:.3g} (non-finite or beyond '
+                           f'input_range {limit:g}): period timing restarted')
+            x = math.nan             # the estimator restarts its comparator on it
+        if x != x:
+            self._bad_at = self.estimator.k
         estimate = self.estimator.step(x)
         if estimate is not None:
             self.frequency_pub.publish(estimate)
@@ -95,6 +109,8 @@ class FrequencyEstimatorNode(SettingsNode):
             est = self.estimator
             if est.status == 'warming up' or est.k * est.dt < 2.0 / self.settings.min_frequency:
                 return
+            if est.k - self._bad_at < 2.0 * self.sample_rate / self.settings.min_frequency:
+                return               # bad samples keep restarting the timing: said above
             where = 'filtered ' if self.settings.prefilter_center > 0.0 else ''
             self.warn.warn('silent', f'no frequency estimate ({est.status}): the {where}'
                            f'signal stays within the hysteresis band {est.hysteresis_now:.3g} V '

@@ -20,10 +20,16 @@ output incl. sensor noise) and ``plant/base_acceleration`` (mg), and
 
 Lockstep (DESIGN sec. 4): after publishing sample k the plant waits for one
 sample on each actuator input, then integrates eq. 2.35 exactly to k+1 with
-those voltages held. An input that stops arriving is held at its last value
-after ``input_timeout`` wall seconds, with a warning, so the plant never
-hangs. ``real_time_factor`` paces the loop against the steady wall clock
-(0 = as fast as the graph goes).
+those voltages held. ``real_time_factor`` paces the loop against the
+steady wall clock (0 = as fast as the graph goes).
+
+Faults: an input that gives no answer within ``input_timeout`` wall seconds
+(a node of the loop died or hangs) is held at its last value, with a
+warning, and the plant keeps simulated time going on its own at
+``hold_rate`` times real time, like a rig whose controller dropped out. The
+first answer after the outage ends it: the plant stops publishing until the
+answers to samples still in flight have drained (``resync_quiet`` wall
+seconds without input), reports the outage and returns to lockstep.
 
 Mode shapes come from the package's own Rayleigh-Ritz plate solver
 (:mod:`plate_saturation.core.plate_modes`), patch gains from eq. 2.36 with
@@ -31,12 +37,13 @@ C1 of eqs. 2.27-2.29, and the gage from the bending strain at the gage
 position (inverse of eq. 5.1 to volts).
 """
 
+from dataclasses import replace
 import math
 import time
 
 import numpy as np
 from plate_saturation.core.materials import INCH, PatchGeometry
-from plate_saturation.core.modal import ExcitationSettings, ModalPlant
+from plate_saturation.core.modal import ExcitationSettings, LinearRamp, ModalPlant
 from plate_saturation.core.plate_modes import solve_plate_modes
 from plate_saturation.core.sensor import GageBridge
 from plate_saturation.core.structures import plate_modal_model, THESIS_MODE1_PATCH
@@ -120,6 +127,21 @@ class PlantNode(SettingsNode):
         ParamSpec('cubic_stiffness', 0.0, 'Beam: cubic stiffness of mode 1 per squared tip '
                   'amplitude, 1/m^2; f = f1 (1 + 3/8 k A^2) (hardening > 0).',
                   low=-1e6, high=1e6),
+        ParamSpec('excitation_sweep_frequency', 0.0, 'Shaker frequency at the end of a linear '
+                  'sweep from excitation_frequency, Hz (a disturbance whose frequency '
+                  'drifts); 0 = no sweep. Phase exact, continuous across live changes.',
+                  low=0.0, high=1.0e5),
+        ParamSpec('excitation_sweep_start', 0.0, 'Simulated time at which the sweep starts, s.',
+                  low=0.0, high=1.0e7),
+        ParamSpec('excitation_sweep_duration', 60.0, 'Length of the sweep, s.',
+                  low=1e-3, high=1.0e7),
+        ParamSpec('mode_frequency_shift', 0.0, 'Relative change of every natural frequency at '
+                  'the end of a linear ramp (temperature-like drift), e.g. -0.01 = 1 % lower; '
+                  '0 = none.', low=-0.5, high=1.0),
+        ParamSpec('mode_shift_start', 0.0, 'Simulated time at which the frequency shift '
+                  'starts, s.', low=0.0, high=1.0e7),
+        ParamSpec('mode_shift_duration', 60.0, 'Length of the frequency-shift ramp, s.',
+                  low=1e-3, high=1.0e7),
         ParamSpec('seed', 0, 'Seed of the noise generators.', kind='integer', low=0,
                   high=2 ** 31 - 1, read_only=True),
         ParamSpec('input_timeout', 0.5, 'Wall seconds to wait for an actuator sample before '
@@ -130,6 +152,12 @@ class PlantNode(SettingsNode):
                   'later to start a plant launched with false.', kind='bool'),
         ParamSpec('startup_delay', 0.5, 'Wall seconds to wait after the loop connects '
                   'before the first sample.', low=0.0, high=60.0),
+        ParamSpec('hold_rate', 0.2, 'Pace of simulated time while an actuator input is lost '
+                  '(input held), times real time: below 1, so the chain of a returning '
+                  'node keeps up and the loop resumes at once.', low=1e-3, high=1e3),
+        ParamSpec('resync_quiet', 0.05, 'Wall seconds without input that end an outage: the '
+                  'answers still in flight have drained and lockstep resumes.',
+                  low=1e-3, high=10.0),
     )
 
     def __init__(self, **kwargs):
@@ -159,6 +187,9 @@ class PlantNode(SettingsNode):
         self.awaiting = False
         self.started = False
         self.timeouts = 0
+        self.holding = False
+        self.outages = []
+        self._hold_wall0 = self._hold_k0 = self._heard_wall = None
         self._due_publish = False
         self._sent_wall = 0.0
         self._connected_wall = None
@@ -209,9 +240,12 @@ class PlantNode(SettingsNode):
     @staticmethod
     def _settings(model, values):
         """PlantSettings for a modal model: the checks both structures share."""
-        if max(model.frequencies_hz) >= 0.5 * values['sample_rate']:
-            raise ValueError('mode frequencies must lie below the Nyquist frequency; '
-                             'lower modes or raise sample_rate')
+        shift = values['mode_frequency_shift']
+        model = replace(model, frequency_shift=shift, shift_ramp=LinearRamp(
+            values['mode_shift_start'], values['mode_shift_duration'])).validate()
+        if max(model.frequencies_hz) * max(1.0, 1.0 + shift) >= 0.5 * values['sample_rate']:
+            raise ValueError('mode frequencies (with mode_frequency_shift) must lie below the '
+                             'Nyquist frequency; lower modes or raise sample_rate')
         return PlantSettings(model, PlantNode._excitation(values), dict(values))
 
     @staticmethod
@@ -224,9 +258,15 @@ class PlantNode(SettingsNode):
         if any(f >= 0.5 * values['sample_rate'] for a, f in zip(amps, freqs) if a > 0):
             raise ValueError('tone frequencies must lie below the Nyquist frequency')
         tones = tuple((float(a), float(f)) for a, f in zip(amps, freqs) if a > 0.0)
+        if values['excitation_sweep_frequency'] >= 0.5 * values['sample_rate']:
+            raise ValueError('excitation_sweep_frequency must lie below the Nyquist frequency')
         return ExcitationSettings(values['excitation_amplitude'],
                                   values['excitation_frequency'],
-                                  values['excitation_noise'], tones).validate()
+                                  values['excitation_noise'], tones,
+                                  sweep_frequency=values['excitation_sweep_frequency'],
+                                  sweep_ramp=LinearRamp(
+                                      values['excitation_sweep_start'],
+                                      values['excitation_sweep_duration'])).validate()
 
     def _build_beam(self, values):
         from plate_saturation.core.beam import beam_modal_model
@@ -249,13 +289,16 @@ class PlantNode(SettingsNode):
             new.x[2 * new.model.modes:] = plant.x[2 * plant.model.modes:]
             new.k = plant.k
             new._rng = plant._rng
+            new._reanchor()             # a drifting generator keeps its phase
             self.plant = new
         else:
             if changed & {'mode_frequencies', 'damping_ratios', 'excitation_roll',
-                          'shaker_moving_mass', 'terfenol_coefficient', 'cubic_stiffness'}:
+                          'shaker_moving_mass', 'terfenol_coefficient', 'cubic_stiffness',
+                          'mode_frequency_shift', 'mode_shift_start', 'mode_shift_duration'}:
                 plant.set_model(settings.model)
             if changed & {'excitation_amplitude', 'excitation_frequency', 'excitation_noise',
-                          'tone_amplitudes', 'tone_frequencies'}:
+                          'tone_amplitudes', 'tone_frequencies', 'excitation_sweep_frequency',
+                          'excitation_sweep_start', 'excitation_sweep_duration'}:
                 plant.set_excitation(settings.excitation)
         if 'real_time_factor' in changed:
             self._configure_pacing()
@@ -350,6 +393,13 @@ class PlantNode(SettingsNode):
         else:
             self.warn.warn('nan', f'non-finite value on {self.input_topics[j]}; '
                            'holding the last one')
+        if self.holding:
+            # an answer after an outage: stop free-running, let the rest drain
+            if self._heard_wall is None:
+                self.get_logger().info(f'input back at t = {self.plant.t:.3f} s: waiting '
+                                       'for the answers still in flight')
+            self._heard_wall = time.monotonic()
+            return
         if not self.awaiting:
             return
         self._got[j] = True
@@ -357,18 +407,66 @@ class PlantNode(SettingsNode):
             self._advance()
 
     def _check_inputs(self):
+        if self.holding:
+            self._hold_tick()
+            return
         if not self.awaiting:
             return
         if time.monotonic() - self._sent_wall > self.values['input_timeout']:
             missing = [t for t, g in zip(self.input_topics, self._got) if not g]
             self.timeouts += 1
-            self.warn.warn('timeout', f'no sample on {", ".join(missing)} within '
-                           f'{self.values["input_timeout"]} s: holding the last input '
-                           f'({self.timeouts} timeouts)')
-            self._advance()
+            self.holding = True
+            self.awaiting = False
+            self._heard_wall = None
+            self.outages.append({'start_s': self.plant.t, 'inputs': missing})
+            self._step_plant()          # sample k, published already, with the input held
+            self._hold_wall0, self._hold_k0 = time.monotonic(), self.plant.k
+            self.get_logger().warning(
+                f'input lost: no sample on {", ".join(missing)} within '
+                f'{self.values["input_timeout"]} s at t = {self.plant.t:.3f} s; holding the '
+                f'last input and running on at {self.values["hold_rate"]:g}x real time')
+            if self._hold_timer is None:
+                self._hold_timer = self.create_timer(0.002, self._hold_tick,
+                                                     clock=self._steady)
 
-    def _advance(self):
-        self.awaiting = False
+    _hold_timer = None
+
+    def _hold_tick(self):
+        """While an input is lost: step with the input held, at hold_rate."""
+        if not self.holding or self.done:
+            return
+        now = time.monotonic()
+        if self._heard_wall is not None:
+            if now - self._heard_wall < self.values['resync_quiet']:
+                return
+            self._end_outage(now)
+            return
+        target = self._hold_k0 + int((now - self._hold_wall0) * self.values['hold_rate']
+                                     * self.sample_rate)
+        for _ in range(min(target - self.plant.k, 500)):
+            self._publish_sample()
+            self.awaiting = False
+            self._step_plant()
+            if self.done or self._heard_wall is not None:
+                return
+
+    def _end_outage(self, now):
+        outage = self.outages[-1]
+        outage['end_s'] = self.plant.t
+        outage['held_samples'] = self.plant.k - self._hold_k0 + 1
+        self.holding = False
+        if self._hold_timer is not None:
+            self.destroy_timer(self._hold_timer)
+            self._hold_timer = None
+        self.get_logger().info(
+            f'loop resumed: input back at t = {self.plant.t:.3f} s after '
+            f'{outage["held_samples"]} held samples '
+            f'({outage["end_s"] - outage["start_s"]:.3f} s simulated); lockstep again')
+        self._wall0 = None
+        self._publish_sample()
+
+    def _step_plant(self):
+        """Integrate one sample with the inputs held; finish at ``duration``."""
         for j in range(len(self._got)):
             self._got[j] = False
         plant = self.plant
@@ -382,7 +480,13 @@ class PlantNode(SettingsNode):
             if not self.done_future.done():
                 self.get_logger().info(f'run complete at t = {plant.t:.3f} s')
                 self.done_future.set_result(True)
+
+    def _advance(self):
+        self.awaiting = False
+        self._step_plant()
+        if self.done:
             return
+        plant = self.plant
         if self._pace_timer is None and not (self.bus is not None
                                              and plant.k % self.YIELD_EVERY == 0):
             self._publish_sample()

@@ -19,6 +19,15 @@ Subscribes ``sensor/feedback`` (V, the w of eq. 2.38) and, when adaptive,
 sample. Several instances (one per controlled mode) run side by side in
 namespaces, e.g. ``--ros-args -r __ns:=/mode2``.
 
+Adaptive mode (``adaptive``, thesis sec. 6.2): the controller frequency follows
+half of each ``estimator/frequency`` message, clamped to
+[``min_frequency``, ``max_frequency``] (the controller's own band, in controller
+Hz: half the excitation's) and, with ``adaptation_time`` > 0, through a
+first-order lag of that time constant, stepped once per feedback sample. The
+state (v, v') is never touched by a retune (:class:`FrequencyTracker`,
+:meth:`SaturationController.retune`); ``adaptation_time`` 0 applies each
+estimate on arrival.
+
 ``enabled`` is the switch; ``enable_at``/``disable_at`` flip it at a given
 simulated time (counted in samples, so a run is deterministic) by setting the
 parameter itself, which puts every switch into ``/parameter_events`` and thus
@@ -27,10 +36,23 @@ into the bag. Each switch-on restarts the controller from
 """
 
 import math
+import time
 
-from plate_saturation.core.controller import ControllerGains, SaturationController
+from plate_saturation.core.controller import ControllerGains, FrequencyTracker
+from plate_saturation.core.controller import SaturationController, TuningSettings
 from plate_saturation.nodes.common import ParamSpec, SamplePublisher, SettingsNode, spin_node
 from rclpy.parameter import Parameter
+
+DIVERGED_MESSAGE = 'controller diverged'
+"""Start of the error the controller logs on runaway; ``run`` finds it on /rosout."""
+
+
+LISTEN_CHECK = 256
+"""Samples between checks that a driver still listens on controller/command."""
+FEEDBACK_GAP = 0.1
+"""Wall seconds between feedback samples after which /clock is asked what was missed."""
+MISSED_RESTART = 50
+"""Samples missed (the plant ran on without this node) that make a broken loop."""
 
 
 class SaturationControllerNode(SettingsNode):
@@ -46,6 +68,15 @@ class SaturationControllerNode(SettingsNode):
         ParamSpec('adaptive', False, 'Follow half the measured frequency '
                   '(estimator/frequency) instead of the frequency parameter (sec. 6.2).',
                   kind='bool'),
+        ParamSpec('min_frequency', 0.01, 'Adaptive: lowest controller frequency '
+                  'lambda/(2*pi), Hz (half the lowest excitation to follow); half an '
+                  'estimate below it is clamped.', low=0.01, high=5000.0),
+        ParamSpec('max_frequency', 500.0, 'Adaptive: highest controller frequency '
+                  'lambda/(2*pi), Hz; half an estimate above it is clamped.',
+                  low=0.01, high=5000.0),
+        ParamSpec('adaptation_time', 0.0, 'Adaptive: time constant of the first-order lag '
+                  'with which the controller frequency follows half the estimates, s '
+                  '(0 = apply each estimate on arrival).', low=0.0, high=1.0e4),
         ParamSpec('coupling', 'position', 'Quadratic coupling: position gamma*v^2 (eq. 2.37) '
                   'or velocity -gamma*v\'^2/lambda^2 (eq. 3.4).', kind='string',
                   choices=('position', 'velocity')),
@@ -61,13 +92,22 @@ class SaturationControllerNode(SettingsNode):
                   '(negative = never).', low=-1.0, high=1.0e7),
         ParamSpec('divergence_limit', 1000.0, '|v| beyond which the controller declares '
                   'runaway and switches itself off, V.', low=1e-3, high=1e9),
+        ParamSpec('input_range', 100.0, 'Full scale of the feedback input, V: larger or '
+                  'non-finite samples are faults, replaced by the last good one.',
+                  low=1e-3, high=1e9),
     )
 
     def __init__(self, **kwargs):
+        self.tracker = None
+        self.measured = math.nan
         super().__init__('saturation_controller', **kwargs)
         self.controller = SaturationController(self.settings, 1.0 / self.sample_rate)
+        self.tracker = FrequencyTracker(self._tuning(self.values), 1.0 / self.sample_rate,
+                                        self.values['frequency'])
         self.k = None
-        self.measured = math.nan
+        self._listened = False
+        self._lost = False               # the loop broke while enabled: restart on return
+        self._last_wall = None
         self._pending = []
         self.state_pub = SamplePublisher(self, 'controller/state')
         self.command_pub = SamplePublisher(self, 'controller/command')
@@ -77,20 +117,45 @@ class SaturationControllerNode(SettingsNode):
             self.controller.reset(self.values['initial_displacement'],
                                   self.values['initial_velocity'])
 
+    @staticmethod
+    def _tuning(values) -> TuningSettings:
+        tuning = TuningSettings(min_frequency=values['min_frequency'],
+                                max_frequency=values['max_frequency'],
+                                time_constant=values['adaptation_time']).validate()
+        if tuning.max_frequency >= 0.5 * values['sample_rate']:
+            raise ValueError('max_frequency must lie below the Nyquist frequency')
+        return tuning
+
     def build(self, values):
+        tuning = self._tuning(values)
         frequency = values['frequency']
-        if values['adaptive'] and math.isfinite(getattr(self, 'measured', math.nan)):
-            frequency = 0.5 * self.measured
+        tracker = self.tracker
+        if values['adaptive'] and tracker is not None and self.values['adaptive']:
+            # already adaptive: keep the tracked frequency (a switch-on is set in apply)
+            frequency = tuning.clamp(tracker.frequency)
         gains = ControllerGains(alpha=values['alpha'], gamma=values['gamma'], xi=values['xi'],
                                 frequency=frequency, coupling=values['coupling'],
                                 square_output=values['square_output'],
-                                divergence_limit=values['divergence_limit']).validate()
+                                divergence_limit=values['divergence_limit'],
+                                input_range=values['input_range']).validate()
         if gains.frequency >= 0.5 * values['sample_rate']:
             raise ValueError('frequency must lie below the Nyquist frequency')
         return gains
 
     def apply(self, settings, changed):
         self.settings = settings
+        if changed & {'min_frequency', 'max_frequency', 'adaptation_time'}:
+            self.tracker.set_settings(self._tuning(self.values))
+        adaptive = self.values['adaptive']
+        if 'adaptive' in changed or ('frequency' in changed and not adaptive):
+            # adaptation (re)starts from the fixed frequency towards half the latest
+            # estimate; off, the fixed frequency rules
+            self.tracker.reset(self.values['frequency'])
+            if adaptive and math.isfinite(self.measured):
+                self.tracker.measure(self.measured)
+        if adaptive and settings.frequency != self.tracker.frequency:
+            settings = settings.with_changes(frequency=self.tracker.frequency)
+            self.settings = settings
         self.controller.set_gains(settings)
         if 'enabled' in changed:
             if self.values['enabled']:
@@ -109,10 +174,15 @@ class SaturationControllerNode(SettingsNode):
         self.k += 1
         return t
 
-    def _switch(self, t: float, dt: float) -> None:
+    def _switch(self, t: float, dt: float, first: bool = False) -> None:
         values = self.values
         on, off = values['enable_at'], values['disable_at']
         want = None
+        passed_off = on < off < t - 0.5 * dt
+        if first and 0.0 <= on < t - 0.5 * dt and not passed_off:
+            # a node (re)started after enable_at, e.g. respawned mid-run: the
+            # schedule says the controller is on by now
+            want = True
         if on >= 0.0 and t - 0.5 * dt < on <= t + 0.5 * dt:
             want = True
         if off >= 0.0 and t - 0.5 * dt < off <= t + 0.5 * dt:
@@ -121,32 +191,91 @@ class SaturationControllerNode(SettingsNode):
             self.set_parameters([Parameter('enabled', Parameter.Type.BOOL, want)])
 
     def on_frequency(self, f: float) -> None:
-        """Adaptive tuning: lambda follows half the measured frequency."""
+        """Adaptive tuning: lambda follows half the measured frequency (clamped)."""
         if not (math.isfinite(f) and f > 0.0):
             return
         self.measured = f
-        if self.values['adaptive']:
-            try:
-                gains = self.build(self.values)
-            except ValueError as exc:
-                self.warn.warn('adaptive', f'ignoring frequency estimate {f} Hz: {exc}')
-                return
-            self.settings = gains
-            self.controller.set_gains(gains)
+        if not self.values['adaptive']:
+            return
+        tracker = self.tracker
+        clamped = tracker.clamped
+        tracker.measure(f)
+        if tracker.clamped != clamped:
+            self.warn.warn('band', f'estimate {f:.4f} Hz: half of it lies outside '
+                           f'[{tracker.settings.min_frequency}, '
+                           f'{tracker.settings.max_frequency}] Hz; clamped '
+                           f'({tracker.clamped} so far)')
+        if tracker.settings.time_constant == 0.0:
+            self._retune(tracker.frequency)
+
+    def _retune(self, frequency: float) -> None:
+        if frequency != self.settings.frequency:
+            self.controller.retune(frequency)
+            self.settings = self.controller.gains
+
+    def _missed_samples(self) -> int:
+        """Samples the plant ran without this node's feedback (from /clock), or 0."""
+        if self.k is None or not self.get_clock().ros_time_is_active:
+            return 0
+        now = self.get_clock().now().nanoseconds * 1e-9
+        return int(round(now * self.sample_rate)) - self.k
+
+    def _restart(self, why: str) -> None:
+        """After a broken loop: start again from the initial state, as a re-enable does.
+
+        The plate ran on under a held input meanwhile, so the old (v, v') no
+        longer fits its phase; resuming from it can throw the loop onto the
+        runaway or the clipped branch.
+        """
+        self.controller.reset(self.values['initial_displacement'],
+                              self.values['initial_velocity'])
+        self.tracker.reset(self.values['frequency'])
+        self.get_logger().info(f'{why}: controller restarted from its initial state')
 
     def on_feedback(self, w: float) -> None:
         """One sample: switch if due, command from the state, advance."""
         dt = self.controller.dt
-        self._switch(self._sample_time(), dt)
-        if not math.isfinite(w):
-            self.warn.warn('nan', f'non-finite feedback sample {w}; holding the last value')
+        wall = time.monotonic()
+        if self._last_wall is not None and wall - self._last_wall > FEEDBACK_GAP:
+            missed = self._missed_samples()
+            if missed > MISSED_RESTART:
+                # the feedback stopped while the plant ran on (a node of the loop
+                # died): take the sample time from /clock again
+                self.k = None
+                if self.values['enabled']:
+                    self._lost = True
+        self._last_wall = wall
+        first = self.k is None
+        self._switch(self._sample_time(), dt, first)
+        if not -self.settings.input_range <= w <= self.settings.input_range:
+            self.warn.warn('bad', f'bad feedback sample {w:.3g} V (non-finite or beyond '
+                           f'input_range {self.settings.input_range:g} V): replaced by the '
+                           'last good one')
         ctrl = self.controller
-        if self.values['enabled']:
+        if self.values['adaptive'] and self.tracker.settings.time_constant > 0.0:
+            self._retune(self.tracker.step())
+        if self.values['enabled'] and (not self._listened
+                                       or self.command_pub.count % LISTEN_CHECK == 0):
+            # never integrate open loop: a controller (re)started before its command
+            # reaches a driver, or whose driver died, would grow on its own (the
+            # plant holds its input) and hit the plant saturated
+            listened = self._listened
+            self._listened = self.command_pub.connected()
+            if not self._listened:
+                self.warn.warn('unheard', 'no subscriber on controller/command: '
+                               'holding the controller state')
+                if listened:
+                    self._lost = True          # the driver left: restart when it is back
+        if self.values['enabled'] and self._listened:
+            if self._lost:
+                self._lost = False
+                self._restart('loop back after an outage')
             state = ctrl.v
             command = ctrl.step(w)
             if ctrl.diverged:
                 self.get_logger().error(
-                    f'controller diverged (|v| > {self.settings.divergence_limit} V): '
+                    f'{DIVERGED_MESSAGE} at t = {(self.k - 1) / self.sample_rate:.4f} s '
+                    f'(|v| > {self.settings.divergence_limit} V): '
                     'switched off; set enabled true to restart')
                 self.set_parameters([Parameter('enabled', Parameter.Type.BOOL, False)])
                 state = command = 0.0

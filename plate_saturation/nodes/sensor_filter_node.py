@@ -40,8 +40,8 @@ class SensorFilterNode(SettingsNode):
                   '0 = DC coupled.', low=0.0, high=1.0e4),
         ParamSpec('output_gain_db', 20.0, 'Gain after filtering, dB (thesis: 20).',
                   low=-60.0, high=80.0),
-        ParamSpec('input_range', 10.0, 'Acquisition full scale, V: larger samples are '
-                  'clipped, non-finite ones held.', low=1e-3, high=1e4),
+        ParamSpec('input_range', 10.0, 'Acquisition full scale, V: larger or non-finite '
+                  'samples are faults, replaced by the last good one.', low=1e-3, high=1e4),
     )
 
     def __init__(self, **kwargs):
@@ -70,7 +70,7 @@ class SensorFilterNode(SettingsNode):
         strain, feedback = self.filter.step(volts)
         if self.filter.rejected != rejected:
             self.warn.warn('bad', f'bad gage sample (non-finite or beyond '
-                           f'{self.settings.input_range} V): held/clipped '
+                           f'{self.settings.input_range} V): replaced by the last good one '
                            f'({self.filter.rejected} so far)')
         self.strain_pub.publish(strain)
         self.feedback_pub.publish(feedback)
