@@ -35,25 +35,11 @@ def lockin_amplitude(t, x, frequency_hz: float, start: float, stop: float,
     and at each frequency in ``others`` (fitted jointly, so a neighbouring
     tone -- 18.9 Hz next to 17.9 Hz in sec. 5.3.3 -- does not leak in). The
     window is shortened to a whole number of periods of ``frequency_hz``;
-    returns NaN when fewer than two periods or 8 samples are available.
+    returns NaN when fewer than two periods or 8 samples are available. The
+    arithmetic is :func:`plate_saturation.core.tracking.lockin`.
     """
-    t = np.asarray(t, dtype=float)
-    x = np.asarray(x, dtype=float)
-    period = 1.0 / frequency_hz
-    periods = math.floor((stop - start) / period + 1e-9)
-    if periods < 2:
-        return math.nan
-    start = stop - periods * period
-    sel = (t >= start - 1e-12) & (t < stop - 1e-12)
-    if sel.sum() < 8:
-        return math.nan
-    ts = t[sel]
-    cols = [np.ones_like(ts)]
-    for f in (frequency_hz,) + tuple(f for f in others if abs(f - frequency_hz) > 1e-9):
-        om = 2.0 * math.pi * f
-        cols += [np.cos(om * ts), np.sin(om * ts)]
-    coef, *_ = np.linalg.lstsq(np.column_stack(cols), x[sel], rcond=None)
-    return float(math.hypot(coef[1], coef[2]))
+    from .core.tracking import lockin
+    return lockin(t, x, frequency_hz, start, stop, others)
 
 
 def steady_amplitudes(t, strain, frequency_hz, enable_at, disable_at, duration,

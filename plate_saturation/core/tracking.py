@@ -40,12 +40,15 @@ __all__ = ['sliding_amplitudes', 'steadiness', 'controller_frequency', 'detuning
            'harmonic_levels', 'lockin']
 
 
-def lockin(t, x, frequency_hz: float, start: float, stop: float) -> float:
+def lockin(t, x, frequency_hz: float, start: float, stop: float, others=()) -> float:
     """Amplitude of the ``frequency_hz`` component of x over [start, stop).
 
-    Least-squares fit of an offset and a cosine/sine pair over a whole number
-    of periods ending at ``stop`` (as :func:`plate_saturation.report.lockin_amplitude`);
-    NaN for fewer than two periods or 8 samples.
+    Least-squares fit of an offset and a cosine/sine pair at ``frequency_hz``
+    and at each frequency in ``others`` (fitted jointly, so a neighbouring
+    tone -- 18.9 Hz next to 17.9 Hz in sec. 5.3.3 -- does not leak in). The
+    window is shortened to a whole number of periods of ``frequency_hz``
+    ending at ``stop``; NaN for fewer than two periods or 8 samples. ``t``
+    must be sorted (sample times).
     """
     t = np.asarray(t, dtype=float)
     period = 1.0 / frequency_hz
@@ -57,9 +60,12 @@ def lockin(t, x, frequency_hz: float, start: float, stop: float) -> float:
     if hi - lo < 8:
         return math.nan
     ts = t[lo:hi]
-    om = 2.0 * math.pi * frequency_hz
-    basis = np.column_stack([np.ones_like(ts), np.cos(om * ts), np.sin(om * ts)])
-    coef, *_ = np.linalg.lstsq(basis, np.asarray(x, dtype=float)[lo:hi], rcond=None)
+    cols = [np.ones_like(ts)]
+    for f in (frequency_hz,) + tuple(f for f in others if abs(f - frequency_hz) > 1e-9):
+        om = 2.0 * math.pi * f
+        cols += [np.cos(om * ts), np.sin(om * ts)]
+    coef, *_ = np.linalg.lstsq(np.column_stack(cols), np.asarray(x, dtype=float)[lo:hi],
+                               rcond=None)
     return float(math.hypot(coef[1], coef[2]))
 
 
