@@ -357,8 +357,8 @@ def run_experiment(experiment='mode1', out=None, duration=None, sets=(), process
     # destroyed before its reader acknowledged drops what is still in flight
     runner.flush()
     try:
-        troubled = interrupted or faults or runner.watch.drops
-        closed = recorder.finish(expect, timeout=60.0 if troubled else 120.0,
+        # a stopped run closes fast; after faults the recorder may be far behind
+        closed = recorder.finish(expect, timeout=10.0 if interrupted else 120.0,
                                  idle=runner.spin)
     finally:
         runner.stop()
