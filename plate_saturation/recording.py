@@ -256,7 +256,6 @@ class BagRecorder(Node):
         self._last_wall = {}
         self._settling = {}
         self._sim_clock = [-1, 0]        # latest /clock stamp, its last step (ns)
-        self._seen = {}
         self._matched = {}
         self._events_conn = None
         self._clocked = set()            # topics of the plant itself: no gaps by design
@@ -563,10 +562,6 @@ class BagRecorder(Node):
         """Record one Float64 value of a tapped topic."""
         self._tapped[name](_FLOAT64.pack(_HEADER, value))
 
-    def open_gaps(self) -> list:
-        """Gaps still open at the end (none: a gap is noted when samples return)."""
-        return []
-
     def close(self) -> None:
         """Finish the bag: final metadata.yaml, marked complete (idempotent)."""
         if not self.closed:
@@ -703,7 +698,7 @@ def record_main(argv=None) -> int:
         if recorder is not None:
             recorder.close()
             emit(event='closed', counts=recorder.counts, path=str(recorder.path),
-                 gaps=recorder.gaps + recorder.open_gaps())
+                 gaps=recorder.gaps)
             recorder.destroy_node()
         rclpy.try_shutdown(context=context)
     return 0

@@ -279,11 +279,7 @@ class TuningSettings:
 
     def validate(self) -> 'TuningSettings':
         """Check fields; raise ValueError naming the first bad one."""
-        for name in ('min_frequency', 'max_frequency', 'time_constant'):
-            value = getattr(self, name)
-            if (isinstance(value, bool) or not isinstance(value, (int, float))
-                    or not math.isfinite(value)):
-                raise ValueError(f'{name} must be a finite number, got {value!r}')
+        check_finite(self, ('min_frequency', 'max_frequency', 'time_constant'))
         if not 0.0 < self.min_frequency < self.max_frequency:
             raise ValueError('need 0 < min_frequency < max_frequency (controller frequency '
                              f'band), got {self.min_frequency}, {self.max_frequency}')

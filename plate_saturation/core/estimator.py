@@ -42,6 +42,7 @@ from collections import deque
 from dataclasses import dataclass, replace
 import math
 
+from plate_saturation.core.guard import check_finite
 from plate_saturation.core.sensor import SosStream
 
 __all__ = ['EstimatorSettings', 'SchmittTrigger', 'FrequencyEstimator',
@@ -109,13 +110,9 @@ class EstimatorSettings:
 
     def validate(self) -> 'EstimatorSettings':
         """Check every field and their combination; raise ValueError naming the first bad one."""
-        for name in ('sample_rate', 'hysteresis', 'offset', 'min_frequency', 'max_frequency',
-                     'hysteresis_ratio', 'prefilter_center', 'prefilter_bandwidth',
-                     'settle_tolerance'):
-            value = getattr(self, name)
-            if (isinstance(value, bool) or not isinstance(value, (int, float))
-                    or not math.isfinite(value)):
-                raise ValueError(f'{name} must be a finite number, got {value!r}')
+        check_finite(self, ('sample_rate', 'hysteresis', 'offset', 'min_frequency',
+                            'max_frequency', 'hysteresis_ratio', 'prefilter_center',
+                            'prefilter_bandwidth', 'settle_tolerance'))
         if self.sample_rate <= 0.0:
             raise ValueError('sample_rate must be > 0 Hz')
         if self.hysteresis <= 0.0:

@@ -16,10 +16,15 @@
 A sample that is not finite, or lies beyond the input's full scale (the
 +/-10 V of the dSPACE board's ADCs the thesis's controller read, sec. 5.2),
 is not a measurement: a cable fault, a dropped conversion, a spike. The
-sensor filter, the frequency estimator and the controller each put one
-:class:`SampleGuard` in front of their state, so such a sample is replaced
-by the last good one (a sample-and-hold) and counted, and never reaches a
-filter state, a comparator or the oscillator of eq. 2.38.
+sensor filter and the controller each put one :class:`SampleGuard` in front
+of their state, so such a sample is replaced by the last good one (a
+sample-and-hold) and counted, and never reaches a filter state or the
+oscillator of eq. 2.38.
+
+The frequency estimator (sec. 6.1) does not hold: a held value would move
+the comparator's crossing times and so bias the period. Its node turns a
+bad sample into NaN, and :meth:`FrequencyEstimator.step` restarts the
+period timing on it (counted in ``rejected``).
 """
 
 import math
@@ -27,17 +32,19 @@ import math
 __all__ = ['SampleGuard', 'check_finite']
 
 
-def check_finite(settings, names) -> None:
+def check_finite(settings, names, prefix: str = '') -> None:
     """Raise ValueError unless every named field of ``settings`` is a finite number.
 
     The common first check of the validated settings types (ControllerGains,
-    SensorSettings, EstimatorSettings, ActuatorSettings, ExcitationSettings).
+    TuningSettings, SensorSettings, EstimatorSettings, ActuatorSettings,
+    ExcitationSettings, ModalModel, LinearRamp). A bool is not a number here.
+    ``prefix`` starts the message (e.g. ``'ramp '``).
     """
     for name in names:
         value = getattr(settings, name)
         if (isinstance(value, bool) or not isinstance(value, (int, float))
                 or not math.isfinite(value)):
-            raise ValueError(f'{name} must be a finite number, got {value!r}')
+            raise ValueError(f'{prefix}{name} must be a finite number, got {value!r}')
 
 
 class SampleGuard:

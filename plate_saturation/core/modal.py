@@ -43,6 +43,7 @@ import math
 import numpy as np
 from scipy import linalg
 
+from .guard import check_finite
 from .materials import MILLI_G
 
 __all__ = ['LinearRamp', 'ModalModel', 'ExcitationSettings', 'ModalPlant']
@@ -65,10 +66,7 @@ class LinearRamp:
 
     def validate(self) -> 'LinearRamp':
         """Check fields; raise ValueError."""
-        for name in ('start', 'duration'):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f'ramp {name} must be a finite number, got {v!r}')
+        check_finite(self, ('start', 'duration'), prefix='ramp ')
         if self.start < 0.0:
             raise ValueError(f'a ramp cannot start before t = 0 s, got {self.start}')
         if self.duration <= 0.0:
@@ -160,10 +158,8 @@ class ModalModel:
                 raise ValueError(f'{name} must be empty or have one entry per mode ({n})')
             if not all(math.isfinite(v) for v in values):
                 raise ValueError(f'{name} must be finite')
+        check_finite(self, ('frequency_shift',))
         shift = self.frequency_shift
-        if isinstance(shift, bool) or not isinstance(shift, (int, float)) \
-                or not math.isfinite(shift):
-            raise ValueError(f'frequency_shift must be a finite number, got {shift!r}')
         if not 0.5 <= 1.0 + shift <= 2.0:
             raise ValueError(f'frequency_shift must keep 1 + shift in [0.5, 2], got {shift}')
         if shift != 0.0:
@@ -284,10 +280,7 @@ class ExcitationSettings:
 
     def validate(self) -> 'ExcitationSettings':
         """Check fields; raise ValueError."""
-        for name in ('amplitude_mg', 'frequency_hz', 'noise_mg'):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f'{name} must be a finite number, got {v!r}')
+        check_finite(self, ('amplitude_mg', 'frequency_hz', 'noise_mg', 'sweep_frequency'))
         if self.amplitude_mg < 0.0 or self.noise_mg < 0.0:
             raise ValueError('excitation amplitude and noise must be >= 0 mg')
         if self.frequency_hz <= 0.0:
@@ -299,8 +292,6 @@ class ExcitationSettings:
             if tone[0] < 0.0 or tone[1] <= 0.0:
                 raise ValueError('extra tones need amplitude >= 0 mg and frequency > 0 Hz')
         f1 = self.sweep_frequency
-        if isinstance(f1, bool) or not isinstance(f1, (int, float)) or not math.isfinite(f1):
-            raise ValueError(f'sweep_frequency must be a finite number, got {f1!r}')
         if f1 < 0.0:
             raise ValueError(f'sweep_frequency must be > 0 Hz (0 = no sweep), got {f1}')
         if f1 > 0.0:

@@ -347,18 +347,16 @@ class SettingsNode(Node):
         from std_msgs.msg import Float64
         decode = decode_float64
 
-        def first(raw):
-            # the first sample over DDS is worth a line (a node joining a running
-            # loop, e.g. respawned); later ones go straight to the handler
-            self.get_logger().info(f'first sample on {self.resolve_topic_name(topic)}')
-            calls[0] = direct
-            direct(raw)
+        seen = []
 
-        def direct(raw):
+        def on_raw(raw):
+            if not seen:
+                # the first sample over DDS is worth a line (a node joining a
+                # running loop, e.g. respawned)
+                seen.append(True)
+                self.get_logger().info(f'first sample on {self.resolve_topic_name(topic)}')
             handler(decode(raw))
-        calls = [first]
-        self.create_subscription(Float64, topic, lambda raw: calls[0](raw), sample_qos(),
-                                 raw=True)
+        self.create_subscription(Float64, topic, on_raw, sample_qos(), raw=True)
 
     @property
     def sample_rate(self) -> float:
