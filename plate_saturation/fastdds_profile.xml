@@ -15,6 +15,14 @@
   exhausts, and the writer then drops samples). That is 50 s of slack at
   2 kHz.
 
+  The writers send a heartbeat every 0.1 s (Fast DDS default: 3 s). A reader
+  that joins a running writer, e.g. a respawned node's, delivers nothing until
+  a heartbeat tells it where the writer's sequence starts; with the default
+  that took 2 to 73 s on this machine under load, with 0.1 s the first sample
+  arrives within 0.1 s of the node's return (docs/reliability.md). Faster
+  acknowledgements also keep the writers' histories short and repair lost
+  samples sooner.
+
   Export FASTDDS_DEFAULT_PROFILES_FILE yourself to use another profile.
 -->
 <dds xmlns="http://www.eprosima.com">
@@ -38,6 +46,9 @@
           <allocated_samples>1000</allocated_samples>
         </resourceLimitsQos>
       </topic>
+      <times>
+        <heartbeat_period><sec>0</sec><nanosec>100000000</nanosec></heartbeat_period>
+      </times>
     </data_writer>
     <data_reader profile_name="plate_saturation_reader" is_default_profile="true">
       <topic>

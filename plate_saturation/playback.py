@@ -133,6 +133,7 @@ def play_main(argv=None) -> int:
     """Command line of ``plate-saturation bag play``."""
     import argparse
     import os
+    import sys
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     parser = argparse.ArgumentParser(prog='plate-saturation bag play')
@@ -145,6 +146,9 @@ def play_main(argv=None) -> int:
                         help='bag seconds between generated /clock messages (0 = none)')
     parser.add_argument('--wait', type=float, default=1.0,
                         help='seconds to let subscribers match before playing')
+    parser.add_argument('--ack-timeout', type=float, default=30.0,
+                        help='seconds to wait at the end for reliable subscribers to '
+                        'acknowledge every sample (exit status 1 if they do not)')
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     remap = {}
@@ -168,11 +172,17 @@ def play_main(argv=None) -> int:
             counts = player.play(args.rate, spin=lambda s: executor.spin_once(timeout_sec=s))
         except KeyboardInterrupt:
             counts = player.published
-        player.wait_acked()
+        # a reliable subscriber may still need retransmissions: leaving before it
+        # acknowledged everything would lose the tail of the bag
+        acked = player.wait_acked(timeout=args.ack_timeout)
         for topic, n in sorted(counts.items()):
             print(f'{topic}: {n}')
+        if not acked:
+            print(f'bag play: not every sample was acknowledged by the subscribers within '
+                  f'{args.ack_timeout:g} s; some may not have received the end of the bag',
+                  file=sys.stderr)
         player.close()
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
-    return 0
+    return 0 if acked else 1

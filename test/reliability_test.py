@@ -225,9 +225,9 @@ def test_kill_and_respawn_every_non_plant_node(tmp_path):
     assert [f['node'] for f in faults] == victims
     assert all(f['exit_code'] == -signal.SIGKILL for f in faults)
     for fault in faults[:3]:
-        # lockstep within 1 s of the restarted node's first sample on its loop input;
-        # how long DDS takes to match that input after the node's parameter service
-        # answers varies (2 to 30 s measured, docs/reliability.md): only reported
+        # lockstep within 1 s of wall time of the restarted node's return (its
+        # parameter service answering), for each node of the loop
+        assert fault['resume_delay_s'] < 1.0, fault
         assert fault['resume_after_first_sample_s'] < 1.0, fault
     assert len(summary['outages']) >= 3
     for outage in summary['outages']:
