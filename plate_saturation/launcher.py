@@ -579,6 +579,12 @@ def health(watch, faults=()) -> dict:
                 'respawned_after_s': fault['respawned_wall'] - died}
         if fault.get('ready_wall') is not None:
             item['back_after_s'] = fault['ready_wall'] - died
+        if fault.get('hung'):
+            # killed by the launcher, no answer after its respawn: what follows
+            # belongs to the next fault's process
+            item['hung'] = True
+            out_faults.append(item)
+            continue
         # the restarted node's first sample on its loop input (its subscription matched)
         loop_input = LOOP_INPUTS.get(fault['node'].rsplit('/', 1)[-1], '')
         first = [w for n, topic, w in getattr(watch, 'first_samples', ())
@@ -597,6 +603,7 @@ def health(watch, faults=()) -> dict:
         out_faults.append(item)
     for fault in faults:
         fault.pop('probe', None)
+        fault.pop('proc', None)
     return {'diverged': list(watch.diverged), 'outages': outages, 'faults': out_faults,
             'log': watch.summary()}
 
@@ -740,6 +747,15 @@ class _ProcessesRunner:
     """One process per node (``plate-saturation node EXE``), watched from here."""
 
     MAX_RESPAWNS = 10
+    READY_TIMEOUT = 30.0
+    """Wall seconds a respawned node has to answer on its parameter service.
+
+    A node restarted after kill -9 has, rarely, hung before it ever answered
+    (seen once in about a dozen kill runs here, plausibly in Fast DDS's
+    shared-memory transport). Its reader still took samples into its history
+    until that was full, and then the reliable writer feeding it refused to
+    publish: the loop stopped 50 s of samples later. Such a node is killed and
+    respawned again, as a watchdog would (it counts as another fault)."""
 
     def __init__(self, params_file, env, log, specs, respawn=False, pid_file=None):
         self.params_file = params_file
@@ -821,10 +837,20 @@ class _ProcessesRunner:
                      f'pid {self.procs[key].pid}')
             self._faults.append({'node': key, 'exit_code': code, 'died_wall': died,
                                  'respawned_wall': time.monotonic(), 'ready_wall': None,
-                                 'probe': None})
+                                 'probe': None, 'proc': self.procs[key]})
+        now = time.monotonic()
         for fault in self._faults:
-            if fault['ready_wall'] is None:
-                self._probe(fault)
+            if fault['ready_wall'] is not None or fault.get('hung'):
+                continue
+            proc = fault['proc']
+            if proc.poll() is not None:
+                continue                 # it died again: a later fault follows it
+            self._probe(fault)
+            if fault['ready_wall'] is None and now - fault['respawned_wall'] > self.READY_TIMEOUT:
+                fault['hung'] = True
+                self.log(f'node {fault["node"]} (pid {proc.pid}) did not answer within '
+                         f'{self.READY_TIMEOUT:g} s of its respawn: killed, to be respawned')
+                proc.kill()
 
     def _probe(self, fault):
         """A respawned node is back once its parameter service answers (the dead

@@ -435,23 +435,30 @@ class BagRecorder(Node):
     def _after_silence(self, name, n, raw, silent_from, wall) -> bool:
         """The first sample of ``name`` after ``gap_timeout`` wall seconds without one.
 
-        If a node restarted meanwhile and the plant's ``/clock`` has run past
-        the sample count by more than :data:`GAP_TOLERANCE`, samples are
-        missing: the sample is held (True) and a settling window starts
-        (:meth:`_hold`). The plant's own topics are the clock and never gap.
+        If the plant's ``/clock`` has run past the sample count by more than
+        :data:`GAP_TOLERANCE`, the sample is held (True) and a settling window
+        starts (:meth:`_hold`). When it ends, the topic is re-anchored if a node
+        restarted meanwhile (samples are missing); otherwise the silence was
+        the recorder's own backlog and the count stands. The plant's own
+        topics are the clock and never gap.
         """
         if name in self._clocked or name.startswith('/plant/'):
             return False
         clock = self._sim_clock[0]
-        if clock < 0 or not self._restarted_since(silent_from - RESTART_MARGIN, name):
+        if clock < 0:
             return False
         period = 1e9 / self.sample_rate
         lower = self._anchor[name]
         best = self._grid(name, clock) - int(round(n * period))
         if best - lower < GAP_TOLERANCE * 1e9:
             return False
+        # the restart's matched event can reach this node after the restarted
+        # node's first sample (a fast restart): without it yet, hold too, and
+        # decide when the window ends (:meth:`_settle`)
+        confirmed = self._restarted_since(silent_from - RESTART_MARGIN, name)
         self._settling[name] = {'first': n, 'rows': [(n, raw)], 'lower': lower,
                                 'best': best, 'since_wall': silent_from,
+                                'confirmed': confirmed,
                                 'until': wall + SETTLE_TIME, 'limit': wall + SETTLE_LIMIT}
         return True
 
@@ -480,6 +487,9 @@ class BagRecorder(Node):
         held = self._settling.pop(name)
         period = 1e9 / self.sample_rate
         anchor = max(held['best'], held['lower'])
+        if not (held['confirmed']
+                or self._restarted_since(held['since_wall'] - RESTART_MARGIN, name)):
+            anchor = held['lower']       # no node restarted: the recorder's own backlog
         missing = int(round((anchor - held['lower']) / period))
         if missing * period < GAP_TOLERANCE * 1e9:
             anchor, missing = held['lower'], 0

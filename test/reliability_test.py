@@ -221,7 +221,9 @@ def test_kill_and_respawn_every_non_plant_node(tmp_path):
         time.sleep(0.5)
         clean_fastdds_shm()
     summary = json.loads((out / 'summary.json').read_text())
-    faults = summary['faults']
+    # a respawned node that hung before answering was killed and respawned once
+    # more by the launcher (the next test): that restart is its own fault
+    faults = [f for f in summary['faults'] if not f.get('hung')]
     assert [f['node'] for f in faults] == victims
     assert all(f['exit_code'] == -signal.SIGKILL for f in faults)
     for fault in faults[:3]:
@@ -262,3 +264,38 @@ def test_kill_and_respawn_every_non_plant_node(tmp_path):
     assert np.all(np.isfinite(volts)) and np.max(np.abs(volts)) <= PZT_LIMIT
     # no child process outlives the launcher
     assert not [pid for pid in pids_seen if _alive(pid)]
+
+
+def test_a_respawned_node_that_never_answers_is_killed_and_respawned(tmp_path):
+    """The launcher's watchdog: a respawned node silent for READY_TIMEOUT is restarted."""
+    from plate_saturation.launcher import _ProcessesRunner
+    out = tmp_path / 'hung'
+    proc = _start_run(out, '--respawn', '--duration', '30.0',
+                      '--set', 'saturation_controller.enable_at=1.0',
+                      '--set', 'saturation_controller.disable_at=-1.0')
+    lines = []
+    try:
+        _wait_line(proc, 'graph connected', lines, 120)
+        time.sleep(4.0)
+        pid = json.loads((out / 'processes.json').read_text())['actuator_driver']
+        os.kill(pid, signal.SIGKILL)
+        line = _wait_line(proc, f'node actuator_driver (pid {pid}) exited', lines, 30)
+        stuck = int(line.rsplit('pid', 1)[1].strip())
+        os.kill(stuck, signal.SIGSTOP)      # as if it hung before it ever answered
+        _wait_line(proc, f'node actuator_driver (pid {stuck}) did not answer within', lines,
+                   _ProcessesRunner.READY_TIMEOUT + 30)
+        _wait_line(proc, f'node actuator_driver (pid {stuck}) exited', lines, 30)
+        _wait_line(proc, 'loop resumed', lines, 120)
+        _finish(proc, lines, timeout=400, codes=(0, 1))
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        time.sleep(0.5)
+        clean_fastdds_shm()
+    assert not _alive(stuck)
+    faults = json.loads((out / 'summary.json').read_text())['faults']
+    assert [f['node'] for f in faults] == ['actuator_driver', 'actuator_driver']
+    assert faults[0].get('hung') is True and 'back_after_s' not in faults[0]
+    assert 'loop_resumed_after_s' not in faults[0]      # that was the next process's
+    assert faults[0]['respawned_after_s'] < 1.0
+    assert 'hung' not in faults[1] and faults[1]['resume_delay_s'] < 1.0, faults[1]
