@@ -452,13 +452,11 @@ class BagRecorder(Node):
         best = self._grid(name, clock) - int(round(n * period))
         if best - lower < GAP_TOLERANCE * 1e9:
             return False
+        # whether a node restarted is decided when the window ends (:meth:`_settle`):
         # the restart's matched event can reach this node after the restarted
-        # node's first sample (a fast restart): without it yet, hold too, and
-        # decide when the window ends (:meth:`_settle`)
-        confirmed = self._restarted_since(silent_from - RESTART_MARGIN, name)
+        # node's first sample (a fast restart)
         self._settling[name] = {'first': n, 'rows': [(n, raw)], 'lower': lower,
                                 'best': best, 'since_wall': silent_from,
-                                'confirmed': confirmed,
                                 'until': wall + SETTLE_TIME, 'limit': wall + SETTLE_LIMIT}
         return True
 
@@ -487,8 +485,7 @@ class BagRecorder(Node):
         held = self._settling.pop(name)
         period = 1e9 / self.sample_rate
         anchor = max(held['best'], held['lower'])
-        if not (held['confirmed']
-                or self._restarted_since(held['since_wall'] - RESTART_MARGIN, name)):
+        if not self._restarted_since(held['since_wall'] - RESTART_MARGIN, name):
             anchor = held['lower']       # no node restarted: the recorder's own backlog
         missing = int(round((anchor - held['lower']) / period))
         if missing * period < GAP_TOLERANCE * 1e9:

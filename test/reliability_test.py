@@ -46,6 +46,21 @@ def _start_run(out, *args):
                             bufsize=1)
 
 
+def _start_respawn_run(out, duration):
+    """A processes run with --respawn, the controller on from 1 s to the end."""
+    return _start_run(out, '--respawn', '--duration', str(duration),
+                      '--set', 'saturation_controller.enable_at=1.0',
+                      '--set', 'saturation_controller.disable_at=-1.0')
+
+
+def _stop_run(proc):
+    """Kill the launcher if it is still running; remove dead processes' DDS segments."""
+    if proc.poll() is None:
+        proc.kill()
+    time.sleep(0.5)
+    clean_fastdds_shm()
+
+
 def _wait_line(proc, needle, lines, timeout):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -194,9 +209,7 @@ def test_a_runaway_controller_is_re_enabled_by_parameter():
 def test_kill_and_respawn_every_non_plant_node(tmp_path):
     """kill -9 each of the four other nodes in turn; the plant holds, the loop resumes."""
     out = tmp_path / 'faults'
-    proc = _start_run(out, '--respawn', '--duration', '60.0',
-                      '--set', 'saturation_controller.enable_at=1.0',
-                      '--set', 'saturation_controller.disable_at=-1.0')
+    proc = _start_respawn_run(out, 60.0)
     lines = []
     pids_seen = set()
     victims = ['sensor_filter', 'saturation_controller', 'actuator_driver',
@@ -216,10 +229,7 @@ def test_kill_and_respawn_every_non_plant_node(tmp_path):
         # 1: the summary is incomplete when the recorder missed samples (see below)
         _finish(proc, lines, timeout=400, codes=(0, 1))
     finally:
-        if proc.poll() is None:
-            proc.kill()
-        time.sleep(0.5)
-        clean_fastdds_shm()
+        _stop_run(proc)
     summary = json.loads((out / 'summary.json').read_text())
     # a respawned node that hung before answering was killed and respawned once
     # more by the launcher (the next test): that restart is its own fault
@@ -270,9 +280,7 @@ def test_a_respawned_node_that_never_answers_is_killed_and_respawned(tmp_path):
     """The launcher's watchdog: a respawned node silent for READY_TIMEOUT is restarted."""
     from plate_saturation.launcher import _ProcessesRunner
     out = tmp_path / 'hung'
-    proc = _start_run(out, '--respawn', '--duration', '30.0',
-                      '--set', 'saturation_controller.enable_at=1.0',
-                      '--set', 'saturation_controller.disable_at=-1.0')
+    proc = _start_respawn_run(out, 30.0)
     lines = []
     try:
         _wait_line(proc, 'graph connected', lines, 120)
@@ -288,10 +296,7 @@ def test_a_respawned_node_that_never_answers_is_killed_and_respawned(tmp_path):
         _wait_line(proc, 'loop resumed', lines, 120)
         _finish(proc, lines, timeout=400, codes=(0, 1))
     finally:
-        if proc.poll() is None:
-            proc.kill()
-        time.sleep(0.5)
-        clean_fastdds_shm()
+        _stop_run(proc)
     assert not _alive(stuck)
     faults = json.loads((out / 'summary.json').read_text())['faults']
     assert [f['node'] for f in faults] == ['actuator_driver', 'actuator_driver']
