@@ -84,11 +84,37 @@ def write_float64s(writer, connection, stamps, values) -> None:
     chunk.message_start_time = min(lo, chunk.message_start_time)
     chunk.message_end_time = max(hi, chunk.message_end_time)
     start = chunk.bio.tell()
-    offsets = start + RECORD.itemsize * np.arange(n, dtype=np.int64)
-    chunk.msgs[cid].extend(zip(stamps.tolist(), offsets.tolist()))
+    entries = np.empty((n, 2), dtype='<u8')         # the message index: (log time, offset)
+    entries[:, 0] = stamps
+    entries[:, 1] = start + RECORD.itemsize * np.arange(n, dtype=np.int64)
+    if 'close_chunk' in vars(storage):
+        # this module's close_chunk (bound by CheckpointWriter) takes an array whole
+        chunk.msgs[cid].append(entries)
+    else:
+        chunk.msgs[cid].extend(map(tuple, entries.tolist()))
     chunk.bio.write(records.tobytes())
     if chunk.bio.tell() > 2 ** 20:
         storage.close_chunk()
+
+
+def _index_entries(msgs):
+    """A channel's message index as one uint64 array (log time, offset, ...), from what
+    the chunk holds: rosbags' (log time, offset) tuples, one per message it wrote, and
+    :func:`write_float64s`' (n, 2) arrays, in the order they were written."""
+    parts, run = [], []
+    for entry in msgs:
+        if isinstance(entry, tuple):
+            run.append(entry)
+            continue
+        if run:
+            parts.append(np.array(run, dtype='<u8'))
+            run = []
+        parts.append(entry)
+    if run:
+        parts.append(np.array(run, dtype='<u8'))
+    if not parts:
+        return np.empty(0, dtype='<u8')
+    return np.concatenate(parts).reshape(-1)
 
 
 def close_chunk(storage) -> None:
@@ -99,8 +125,9 @@ def close_chunk(storage) -> None:
     channel of the chunk, in the order the library keeps them, and the ChunkIndex the
     summary section gets at the close. The library writes two uint64 per message with
     a Python call each, about a quarter of the recorder's time at 20,000 samples/s;
-    here a channel's index is one array. Bound in place of the method by
-    :class:`~plate_saturation.bag.writer.CheckpointWriter`.
+    here a channel's index is one array, and a batch of :func:`write_float64s` keeps
+    its entries as an array from the start (no tuple per message). Bound in place of
+    the method by :class:`~plate_saturation.bag.writer.CheckpointWriter`.
     """
     chunk = storage.chunk
     body = chunk.bio.getvalue()
@@ -118,7 +145,7 @@ def close_chunk(storage) -> None:
     offsets = []
     for cid, msgs in chunk.msgs.items():
         offsets.append((cid, bio.tell()))
-        index = np.array(msgs, dtype='<u8').reshape(-1)
+        index = _index_entries(msgs)
         bio.write(struct.pack('<BQHI', 0x07, 6 + 8 * len(index), cid, 8 * len(index)))
         bio.write(index.tobytes())
     out = BytesIO()
@@ -224,7 +251,7 @@ class BatchWrites:
             return
         write_float64s(self.writer, self.connections[name], stamps, values)
         self.counts[name] = self.counts.get(name, 0) + len(values)
-        last = int(max(stamps))
+        last = int(np.max(stamps))
         if last > self.end_ns.get(name, -1):
             self.end_ns[name] = last
 

@@ -32,7 +32,7 @@ import rclpy
 from .batch import write_tapped
 from .recorder import BagRecorder
 from .sources import SourceMerger
-from .tap import decode_samples, read_frames, TAP_BACKLOG_FRAMES
+from .tap import decode_samples, read_frames, sample_count, TAP_BACKLOG_FRAMES
 
 __all__ = ['main', 'WRITE_FAILED', 'close_state', 'write_recorder_summary']
 
@@ -241,7 +241,7 @@ def _queued_expect(frames):
             return None, samples
         kind, payload = frame
         if kind == b'S':
-            samples += len(decode_samples(payload)[0])
+            samples += sample_count(payload)
             continue
         request = json.loads(payload)
         if 'expect' in request:

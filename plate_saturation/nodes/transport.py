@@ -72,13 +72,15 @@ class IntraProcessBus:
     rclcpp combines intra-process delivery with ``ignore_local_publications``.
     Nodes on a bus create no DDS subscription for bus-served inputs.
 
-    ``taps`` receive every (topic, value) published on the bus: that is how
-    the composed runner records the loop without a DDS copy per sample.
+    ``taps`` (topic -> ``tap(value)``) receive every value published on their
+    topic, at its publish: that is how the composed runner records the loop
+    without a DDS copy per sample (bag/tap.py: a per-sample topic's tap is an
+    ``array.append``).
     """
 
     def __init__(self):
         self.handlers = {}
-        self.taps = []
+        self.taps = {}
         self._queue = deque()
         self._draining = False
 
@@ -88,8 +90,9 @@ class IntraProcessBus:
 
     def deliver(self, topic: str, value: float) -> None:
         """Queue ``value`` for every local handler of ``topic`` and run the queue."""
-        for tap in self.taps:
-            tap(topic, value)
+        tap = self.taps.get(topic)
+        if tap is not None:
+            tap(value)
         handlers = self.handlers.get(topic)
         if not handlers:
             return

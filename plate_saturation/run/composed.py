@@ -69,6 +69,8 @@ class ComposedRunner(Runner):
 
     def spin(self, seconds):
         self.spinner.spin(seconds)
+        if self.tap is not None:
+            self.tap.flush()            # what the tap holds reaches the bag every spin
 
     def wake(self):
         self.stopping = True
@@ -79,8 +81,9 @@ class ComposedRunner(Runner):
         pass
 
     def attach_tap(self, recorder):
-        self.tap = SampleTap(recorder.proc.stdin, recorder.tap_topics)
-        self.bus.taps.append(self.tap._call)      # the bound per-sample function itself
+        self.tap = SampleTap(recorder.proc.stdin, recorder.tap_topics,
+                             sampled=recorder.stamped_topics)
+        self.tap.install(self.bus)
 
     def _publishers(self):
         for node in self.nodes.values():

@@ -20,7 +20,7 @@ import subprocess
 import sys
 import time
 
-from ..bag.tap import write_frame
+from ..bag.tap import widen_pipe, write_frame
 from ..nodes.lifetime import parent_death_preexec
 
 __all__ = ['RecorderProcess']
@@ -43,12 +43,17 @@ class RecorderProcess:
             # recording at the source: the nodes' files, not a DDS delivery per sample
             cmd += ['--sources', str(sources), '--source-topics', *source_topics]
         self.tap_topics = list(tap)
+        # the topics the recorder stamps by their message number (TOPIC:D: every D-th
+        # sample), which the tap may batch per topic (bag/tap.py)
+        self.stamped_topics = ([str(t).partition(':')[0] for t in sample_topics]
+                               if sample_rate else [])
         # unbuffered: select() on stdout must see every event line
         # SIGTERM when the launcher dies, even by SIGKILL (i18-faults: no recorder outlives
         # its run; the recorder closes the bag on it)
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      env=env, start_new_session=True, bufsize=0,
                                      preexec_fn=parent_death_preexec())
+        self.pipe_bytes = widen_pipe(self.proc.stdin)
         self.subscribed = set()
         self.closed = None
         self.finishing = False
