@@ -140,6 +140,7 @@ class SettingsNode(Node):
         self.bus = intra_process_bus
         if intra_process_bus is not None:
             intra_process_bus.subscribe('/clock', self._on_bus_clock)
+            self._drop_dds_clock()
         self.specs = {s.name: s for s in COMMON_SPECS + tuple(self.SPECS)}
         for spec in self.specs.values():
             self.declare_parameter(spec.name, spec.default, spec.descriptor())
@@ -161,6 +162,28 @@ class SettingsNode(Node):
     def _flush_sources(self) -> None:
         for log in self.__dict__.get('_source_logs', ()):
             log.flush()
+
+    def _drop_dds_clock(self, parameters=()) -> None:
+        """On a bus, end the TimeSource's own ``/clock`` subscription over DDS.
+
+        The plant's time reaches this node synchronously (:meth:`_on_bus_clock`); the
+        DDS subscription only applied the same ticks again, late: once per yield of the
+        loop, a tick behind (the clock stepped back by up to a clock period until the
+        next bus tick). With a recorder in the domain that was a DDS delivery to each of
+        the five nodes every 64 samples, a tenth of a composed run's time
+        (docs/performance.md, section 7). The node stays on simulated time; a later
+        ``use_sim_time`` set that makes the TimeSource subscribe again is undone after
+        it (a post-set callback).
+        """
+        if parameters and not any(p.name == 'use_sim_time' for p in parameters):
+            return
+        source = getattr(self, '_time_source', None)       # rclpy's Node keeps it there
+        sub = getattr(source, '_clock_sub', None)
+        if sub is not None:
+            self.destroy_subscription(sub)
+            source._clock_sub = None
+        if not parameters:
+            self.add_post_set_parameters_callback(self._drop_dds_clock)
 
     def _on_bus_clock(self, nanoseconds) -> None:
         # /clock reaches the TimeSource over DDS only when the executor runs; on
