@@ -163,7 +163,7 @@ class SettingsNode(Node):
         for log in self.__dict__.get('_source_logs', ()):
             log.flush()
 
-    def _drop_dds_clock(self, parameters=()) -> None:
+    def _drop_dds_clock(self, parameters=None) -> None:
         """On a bus, end the TimeSource's own ``/clock`` subscription over DDS.
 
         The plant's time reaches this node synchronously (:meth:`_on_bus_clock`); the
@@ -175,21 +175,20 @@ class SettingsNode(Node):
         ``use_sim_time`` set that makes the TimeSource subscribe again is undone after
         it (a post-set callback).
         """
-        if parameters and not any(p.name == 'use_sim_time' for p in parameters):
+        if parameters is not None and not any(p.name == 'use_sim_time' for p in parameters):
             return
         source = getattr(self, '_time_source', None)       # rclpy's Node keeps it there
         sub = getattr(source, '_clock_sub', None)
         if sub is not None:
             self.destroy_subscription(sub)
             source._clock_sub = None
-        if not parameters:
+        if parameters is None:                  # at construction: and after each set
             self.add_post_set_parameters_callback(self._drop_dds_clock)
 
     def _on_bus_clock(self, nanoseconds) -> None:
-        # /clock reaches the TimeSource over DDS only when the executor runs; on
-        # a bus the plant's time is handed over synchronously as well, as the
-        # TimeSource itself applies it, so sim-time stamps (parameter events,
-        # logs) are exact.
+        # on a bus the plant's time is handed over synchronously, as the TimeSource
+        # itself would apply a /clock message (its DDS subscription is ended:
+        # _drop_dds_clock), so sim-time stamps (parameter events, logs) are exact
         clock = self.get_clock()
         if clock.ros_time_is_active:
             clock.set_ros_time_override(Time(nanoseconds=int(nanoseconds),
