@@ -1,6 +1,6 @@
 # Copyright 2026 The plate_saturation authors
 # Licensed under the Apache License, Version 2.0.
-"""bag/tap.py: the composed graph's tap and its frames, without ROS.
+"""bag/tap.py: the composed graph's tap and its frames, without a ROS graph.
 
 A per-sample topic is kept in an array of its own and an ordered one (``/clock``, an
 event) with the counts of each per-sample topic before it; the recorder rebuilds an
@@ -15,12 +15,21 @@ import queue
 import numpy as np
 from plate_saturation.bag.tap import (decode_samples, interleave, read_frames, sample_count,
                                       SampleTap, TAP_PIPE_BYTES, widen_pipe)
+from plate_saturation.nodes.transport import IntraProcessBus
 import pytest
 
 TOPICS = ['/plant/gage_voltage', '/clock', '/sensor/strain', '/estimator/frequency',
           '/plant/modes/mode1/displacement']
 SAMPLED = ['/plant/gage_voltage', '/sensor/strain', '/plant/modes/mode1/displacement']
 ORDERED = [t for t in TOPICS if t not in SAMPLED]
+
+
+def _tapped(stream, sampled=SAMPLED, batch=64):
+    """A tap installed on a bus; what publishes a value on it (as a node does)."""
+    tap = SampleTap(stream, TOPICS, sampled=sampled, batch=batch)
+    bus = IntraProcessBus()
+    tap.install(bus)
+    return tap, bus.deliver
 
 
 def _publish(seed, n):
@@ -70,12 +79,12 @@ def _before(sequence):
 def test_frames_keep_each_topic_and_what_precedes_each_ordered_message(batch):
     sent = _publish(1, 3000)
     stream = io.BytesIO()
-    tap = SampleTap(stream, TOPICS, sampled=SAMPLED, batch=batch)
+    tap, publish = _tapped(stream, batch=batch)
     for k, (topic, value) in enumerate(sent):
-        tap(topic, value)
+        publish(topic, value)
         if k % 997 == 0:
             tap.flush()               # the runner's flush after a spin, mid-frame
-    tap('/not/tapped', 1.0)           # ignored
+    publish('/not/tapped', 1.0)       # ignored
     tap.flush()
     frames = _frames(stream)
     got = _decoded(frames)
@@ -96,11 +105,11 @@ def test_frames_keep_each_topic_and_what_precedes_each_ordered_message(batch):
 
 def test_a_frame_goes_at_the_first_ordered_message_once_the_batch_is_held():
     stream = io.BytesIO()
-    tap = SampleTap(stream, TOPICS, sampled=SAMPLED, batch=10)
+    tap, publish = _tapped(stream, batch=10)
     for k in range(12):
-        tap('/sensor/strain', float(k))
+        publish('/sensor/strain', float(k))
     assert stream.tell() == 0 and tap.held() == 12      # per-sample values never send
-    tap('/clock', 5e6)
+    publish('/clock', 5e6)
     assert tap.held() == 0
     ((kind, payload),) = _frames(stream)
     ids, vals = decode_samples(payload)
@@ -122,9 +131,9 @@ def test_everything_per_sample_or_everything_ordered():
     sent = _publish(2, 500)
     for sampled in ([], TOPICS):
         stream = io.BytesIO()
-        tap = SampleTap(stream, TOPICS, sampled=sampled, batch=50)
+        tap, publish = _tapped(stream, sampled=sampled, batch=50)
         for topic, value in sent:
-            tap(topic, value)
+            publish(topic, value)
         tap.flush()
         got = _decoded(_frames(stream))
         if not sampled:
@@ -143,10 +152,10 @@ class _Closed(io.RawIOBase):
 
 
 def test_a_recorder_gone_makes_the_tap_drop_without_raising():
-    tap = SampleTap(_Closed(), TOPICS, sampled=SAMPLED, batch=4)
+    tap, publish = _tapped(_Closed(), batch=4)
     for k in range(20):
-        tap('/sensor/strain', float(k))
-        tap('/clock', float(k))            # frames are attempted here
+        publish('/sensor/strain', float(k))
+        publish('/clock', float(k))        # frames are attempted here
     assert tap.gone and tap.held() <= 8
     tap.flush()
     assert tap.held() == 0

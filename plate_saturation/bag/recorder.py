@@ -63,7 +63,7 @@ from .qos import get_message, qos_to_rosbags, subscriber_qos
 from .types import EVENTS_TOPIC, typestore
 from .writer import CheckpointWriter, END_KEY, FOREIGN_KEY, REASON_KEY, REPLAY_KEY
 
-__all__ = ['BagRecorder', 'CLOCK_DEPTH']
+__all__ = ['BagRecorder', 'CLOCK_DEPTH', 'sample_topic']
 
 CLOCK_DEPTH = 1000
 """The plant's /clock history (keep-last; nodes/plant_node.py), the QoS of a tapped
@@ -72,6 +72,13 @@ CLOCK_DEPTH = 1000
 
 def _untaken(msg) -> None:
     """The subscriptions' callback: never called (:meth:`BagRecorder.take` takes)."""
+
+
+def sample_topic(entry) -> tuple:
+    """(topic, D) of a per-sample topic given as ``TOPIC`` or ``TOPIC:D`` (every D-th
+    sample published; D = 1 without)."""
+    name, _, every = str(entry).partition(':')
+    return name, int(every) if every else 1
 
 
 class BagRecorder(GapNotes, ExactStamps, BatchWrites, Node):
@@ -131,8 +138,8 @@ class BagRecorder(GapNotes, ExactStamps, BatchWrites, Node):
         self.sample_rate = sample_rate
         self.decimation = {}
         for entry in sample_topics:
-            name, _, every = str(entry).partition(':')
-            self.decimation[name] = int(every) if every else 1
+            name, every = sample_topic(entry)
+            self.decimation[name] = every
         self.sample_topics = set(self.decimation)
         self.counts = {}
         self.connections = {}

@@ -156,12 +156,6 @@ class SampleTap:
         """Tap ``bus`` (an :class:`~plate_saturation.nodes.transport.IntraProcessBus`)."""
         bus.taps.update(self.taps)
 
-    def __call__(self, topic, value):
-        """Tap one ``value`` of ``topic`` (an untapped topic is ignored)."""
-        tap = self.taps.get(topic)
-        if tap is not None:
-            tap(value)
-
     def held(self) -> int:
         """Messages held for the next frame."""
         return sum(map(len, self._arrays)) + len(self._ord_id)

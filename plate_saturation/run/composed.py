@@ -69,8 +69,7 @@ class ComposedRunner(Runner):
 
     def spin(self, seconds):
         self.spinner.spin(seconds)
-        if self.tap is not None:
-            self.tap.flush()            # what the tap holds reaches the bag every spin
+        self.flush()                    # what the tap holds reaches the bag every spin
 
     def wake(self):
         self.stopping = True

@@ -20,6 +20,7 @@ import subprocess
 import sys
 import time
 
+from ..bag.recorder import sample_topic
 from ..bag.tap import widen_pipe, write_frame
 from ..nodes.lifetime import parent_death_preexec
 
@@ -45,7 +46,7 @@ class RecorderProcess:
         self.tap_topics = list(tap)
         # the topics the recorder stamps by their message number (TOPIC:D: every D-th
         # sample), which the tap may batch per topic (bag/tap.py)
-        self.stamped_topics = ([str(t).partition(':')[0] for t in sample_topics]
+        self.stamped_topics = ([sample_topic(t)[0] for t in sample_topics]
                                if sample_rate else [])
         # unbuffered: select() on stdout must see every event line
         # SIGTERM when the launcher dies, even by SIGKILL (i18-faults: no recorder outlives
@@ -53,7 +54,7 @@ class RecorderProcess:
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      env=env, start_new_session=True, bufsize=0,
                                      preexec_fn=parent_death_preexec())
-        self.pipe_bytes = widen_pipe(self.proc.stdin)
+        widen_pipe(self.proc.stdin)
         self.subscribed = set()
         self.closed = None
         self.finishing = False

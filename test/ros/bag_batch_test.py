@@ -126,6 +126,7 @@ def test_tap_frames_are_stamped_as_the_publish_order(tmp_path):
     import io
     import queue
     from plate_saturation.bag.tap import decode_samples, read_frames, SampleTap
+    from plate_saturation.nodes.transport import IntraProcessBus
     rclpy.init()
     try:
         names = ['/plant/gage_voltage', '/plant/modes/mode1/displacement',
@@ -144,8 +145,10 @@ def test_tap_frames_are_stamped_as_the_publish_order(tmp_path):
                 sent.append((names[2], rng.standard_normal()))
         stream = io.BytesIO()
         tap = SampleTap(stream, names, sampled=sampled, batch=97)
+        bus = IntraProcessBus()
+        tap.install(bus)
         for topic, value in sent:
-            tap(topic, value)
+            bus.deliver(topic, value)
         tap.flush()
         stream.seek(0)
         frames = queue.Queue()
